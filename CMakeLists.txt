@@ -1,0 +1,20 @@
+cmake_minimum_required(VERSION 3.18)
+project(clumpcore LANGUAGES CXX VERSION 0.1.0)
+option(CLUMPCORE_BUILD_PYTHON "build the pybind11 module clumpcore._core" ON)
+option(CLUMPCORE_BUILD_TESTS "build the native unit tests (ctest)" OFF)
+if(CLUMPCORE_BUILD_TESTS)
+  enable_testing()
+endif()
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/extern)
+include(clumpcore_deps)
+
+add_subdirectory(cpp)

@@ -1,0 +1,88 @@
+#include <pybind11/stl.h>
+
+#include "clumpcore/contour.hpp"
+#include "clumpcore/medial_axis.hpp"
+#include "convert.hpp"
+
+namespace clumpcore::py {
+
+void export_geometry(pyb::module_& m) {
+  using U8 = pyb::array_t<std::uint8_t, pyb::array::c_style | pyb::array::forcecast>;
+  m.def(
+      "trace_outline",
+      [](const U8& mask, double tolerance) {
+        if (mask.ndim() != 2) throw InputError("mask must be a 2-D array");
+        Polygon p;
+        {
+          pyb::gil_scoped_release nogil;
+          p = trace_outline(mask.data(), static_cast<int>(mask.shape(0)),
+                            static_cast<int>(mask.shape(1)), tolerance);
+        }
+        return to_array(p);
+      },
+      pyb::arg("mask"), pyb::arg("tolerance") = 0.0, "Outer marching-squares outline (x=column, y=row) of a binary mask.");
+  m.def(
+      "count_loops",
+      [](const U8& mask) {
+        if (mask.ndim() != 2) throw InputError("mask must be a 2-D array");
+        return count_loops(mask.data(), static_cast<int>(mask.shape(0)),
+                           static_cast<int>(mask.shape(1)));
+      },
+      pyb::arg("mask"));
+  m.def(
+      "validate_polygon", [](const Array& a) { return to_array(validate_polygon(to_polygon(a))); },
+      pyb::arg("outline"));
+  m.def("polygon_moments", [](const Array& a) {
+    const Moments mo = moments(to_polygon(a));
+    return pyb::make_tuple(mo.area, mo.centroid.x(), mo.centroid.y(), mo.ixx, mo.iyy, mo.ixy);
+  });
+  m.def("simplify_closed", [](const Array& a, double tol) { return to_array(simplify_closed(to_polygon(a), tol)); });
+  m.def("convex_hull", [](const Array& a) { return to_array(convex_hull(to_polygon(a))); });
+  m.def("min_area_rect", [](const Array& a) {
+    const Rect r = min_area_rect(convex_hull(to_polygon(a)));
+    return pyb::make_tuple(r.center.x(), r.center.y(), r.length, r.width, r.angle);
+  });
+  m.def("min_enclosing_circle",
+        [](const Array& a) { return to_tuple(min_enclosing_circle(to_polygon(a))); });
+  m.def(
+      "max_inscribed_circle",
+      [](const Array& a) {
+        const Polygon p = validate_polygon(to_polygon(a));
+        pyb::gil_scoped_release nogil;
+        return max_inscribed_circle(p);
+      },
+      pyb::arg("outline"));
+  m.def(
+      "medial_axis",
+      [](const Array& a) {
+        const Polygon p = validate_polygon(to_polygon(a));
+        MedialAxis ma;
+        {
+          pyb::gil_scoped_release nogil;
+          ma = medial_axis(p, true);
+        }
+        pyb::array_t<int> e({static_cast<pyb::ssize_t>(ma.edges.size()), pyb::ssize_t(2)});
+        auto w = e.mutable_unchecked<2>();
+        for (size_t i = 0; i < ma.edges.size(); ++i) w(i, 0) = ma.edges[i].first, w(i, 1) = ma.edges[i].second;
+        pyb::array_t<double> r(static_cast<pyb::ssize_t>(ma.radius.size()), ma.radius.data());
+        return pyb::make_tuple(to_array(ma.vertices), r, e, to_tuple(ma.mic));
+      },
+      pyb::arg("outline"),
+      "Interior segment-Voronoi vertices, their clearances, edges and the max inscribed circle.");
+  m.def("dist_to_boundary", [](const Array& a, double x, double y) {
+    return dist_to_boundary(to_polygon(a), Vec2(x, y));
+  });
+  m.def("point_in_polygon",
+        [](const Array& a, double x, double y) { return point_in_polygon(to_polygon(a), Vec2(x, y)); });
+  pyb::class_<Circle>(m, "Circle")
+      .def_property_readonly("x", [](const Circle& c) { return c.c.x(); })
+      .def_property_readonly("y", [](const Circle& c) { return c.c.y(); })
+      .def_readonly("r", &Circle::r)
+      .def("__iter__", [](const Circle& c) { return pyb::iter(to_tuple(c)); })
+      .def("__repr__", [](const Circle& c) {
+        return "Circle(x=" + std::to_string(c.c.x()) + ", y=" + std::to_string(c.c.y()) +
+               ", r=" + std::to_string(c.r) + ")";
+      });
+}
+
+}  // namespace clumpcore::py

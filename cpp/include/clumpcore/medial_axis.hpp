@@ -1,0 +1,44 @@
+// Medial axis and maximum inscribed circle of a simple polygon, from CGAL's segment Voronoi
+// diagram (segment Delaunay graph) of the polygon's edges.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+#include "clumpcore/geometry.hpp"
+
+namespace clumpcore {
+
+/// Interior part of the segment Voronoi diagram. Vertices are Voronoi vertices strictly inside
+/// the polygon, each with its clearance (distance to the boundary, recomputed on the polygon
+/// itself rather than trusted from the diagram). Edges join vertices whose Voronoi edge lies
+/// inside; curved (parabolic) edges are represented by their end points.
+struct MedialAxis {
+  std::vector<Vec2> vertices;
+  std::vector<double> radius;
+  std::vector<std::pair<int, int>> edges;
+  Circle mic;  // maximum inscribed circle
+};
+
+/// Medial axis of a validated polygon (see validate_polygon). Throws ComputeError if the
+/// diagram yields no interior vertex.
+MedialAxis medial_axis(const Polygon& poly, bool with_edges = true);
+
+/// Maximum inscribed circle: the interior Voronoi vertex of largest clearance.
+Circle max_inscribed_circle(const Polygon& poly);
+
+/// Distance from q to the polygon boundary using a bucket grid; for many queries on one polygon.
+class BoundaryDistance {
+ public:
+  explicit BoundaryDistance(const Polygon& poly);
+  double operator()(const Vec2& q) const;
+
+ private:
+  const Polygon& p_;
+  Vec2 lo_;
+  double h_ = 1.0;
+  int nx_ = 1, ny_ = 1;
+  std::vector<int> start_, items_;
+};
+
+}  // namespace clumpcore

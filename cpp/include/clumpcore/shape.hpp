@@ -1,0 +1,83 @@
+// Grain shape measurement: size, sphericity (several definitions) and Wadell roundness by
+// Zheng & Hryciw's computational-geometry method.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "clumpcore/geometry.hpp"
+#include "clumpcore/medial_axis.hpp"
+
+namespace clumpcore {
+
+/// Parameters of the roundness method. Lengths are in "standard units": the outline is first
+/// scaled so that its equal-area diameter is `std_diameter`, which makes the result
+/// independent of the image resolution.
+struct RoundnessParams {
+  double std_diameter = 256.0;  // equal-area diameter of the standardised outline
+  double spacing = 1.0;         // arc-length spacing of the resampled outline
+  double loess_span = 0.025;    // LOESS window, fraction of the outline's points
+  double min_window_px = 10.0;   // ... but at least this many pixels of the input outline
+  double max_dev = 0.3;         // discretisation tolerance (max deviation from a chord)
+  double max_dev_px = 0.5;     // ... and at least this many input pixels
+  double inside_factor = 0.98;  // a corner circle shrunk by this factor must lie inside
+  double fit_tolerance = 0.02;  // fitted points lie within this fraction of r of the circle
+  double pixel_tolerance = 0.5; // digitisation allowance added to both, in input pixels
+  double flat_factor = 1.5;     // chords flatter than flat_factor·r_ins are not corner parts
+  int min_corner_points = 5;    // fewest outline points a corner circle is fitted to
+  void check() const;
+};
+
+struct Corner {
+  Circle circle;      // in the input's coordinates
+  int first = 0;      // index range [first, last] (cyclic) of the smoothed outline it fits
+  int last = 0;
+};
+
+struct Measurement {
+  // size
+  double area = 0, perimeter = 0, d = 0;
+  Vec2 centroid{0, 0};
+  // bounding shapes
+  Rect box;          // minimum-area rectangle: length d1, width d2
+  Circle mec;        // minimum enclosing circle
+  Circle mic;        // maximum inscribed circle (exact, on the input polygon)
+  double ellipse_major = 0, ellipse_minor = 0, ellipse_angle = 0;  // moment-equivalent ellipse
+  // sphericity
+  double S = 0;              // Krumbein–Sloss width/length of the min-area rectangle (default)
+  double S_area = 0;         // A / area of the min enclosing circle
+  double S_diameter = 0;     // d / diameter of the min enclosing circle
+  double S_circle_ratio = 0; // r_ins / r_mec
+  double S_perimeter = 0;    // perimeter of the equal-area circle / smoothed perimeter
+  double S_ellipse = 0;      // minor / major axis of the moment ellipse
+  // roundness
+  double R = 0;              // NaN when no corner circle could be fitted
+  std::vector<Corner> corners;
+  Polygon smoothed;          // smoothed outline in the input's coordinates
+  std::vector<int> key_points;  // discretisation vertices (indices into smoothed)
+  double scale = 1;          // standard units per input unit
+  int RL() const;
+  int SL() const;
+};
+
+/// Measures one outline (closed polygon; any orientation). Throws InputError on a bad outline.
+Measurement measure(const Polygon& outline, const RoundnessParams& params = {});
+
+/// Measures many outlines on `threads` threads (0: all cores). Results do not depend on the
+/// thread count. errors[i] is empty on success, else the message of the InputError.
+struct BatchResult {
+  std::vector<Measurement> results;
+  std::vector<std::string> errors;
+};
+BatchResult measure_batch(const std::vector<Polygon>& outlines, const RoundnessParams& params,
+                          int threads = 0);
+
+// building blocks, exposed for tests
+/// Periodic LOESS (local quadratic, tricube weights) on equally spaced closed-curve samples.
+Polygon loess_closed(const Polygon& pts, double span, int min_points = 0);
+/// Closed-curve Douglas–Peucker: indices of the key vertices, tolerance tol.
+std::vector<int> discretise_closed(const Polygon& pts, double tol);
+/// Least-squares circle: algebraic (Kåsa) start refined by Gauss–Newton on geometric distance.
+Circle fit_circle(const Polygon& pts);
+
+}  // namespace clumpcore

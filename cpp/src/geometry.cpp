@@ -1,0 +1,358 @@
+#include "clumpcore/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+namespace clumpcore {
+
+double signed_area(const Polygon& p) {
+  const size_t n = p.size();
+  double a = 0.0;
+  for (size_t i = 0, j = n - 1; i < n; j = i++) a += cross(p[j], p[i]);
+  return 0.5 * a;
+}
+
+double perimeter(const Polygon& p) {
+  const size_t n = p.size();
+  double s = 0.0;
+  for (size_t i = 0, j = n - 1; i < n; j = i++) s += (p[i] - p[j]).norm();
+  return s;
+}
+
+Moments moments(const Polygon& p) {
+  // shift to the first vertex to limit cancellation for far-away coordinates
+  const size_t n = p.size();
+  Moments m;
+  if (n < 3) return m;
+  const Vec2 o = p[0];
+  double a = 0, cx = 0, cy = 0, sxx = 0, syy = 0, sxy = 0;
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2 u = p[j] - o, v = p[i] - o;
+    const double w = cross(u, v);
+    a += w;
+    cx += (u.x() + v.x()) * w;
+    cy += (u.y() + v.y()) * w;
+    sxx += (u.y() * u.y() + u.y() * v.y() + v.y() * v.y()) * w;
+    syy += (u.x() * u.x() + u.x() * v.x() + v.x() * v.x()) * w;
+    sxy += (u.x() * v.y() + 2 * u.x() * u.y() + 2 * v.x() * v.y() + v.x() * u.y()) * w;
+  }
+  a *= 0.5;
+  m.area = a;
+  if (a == 0.0) return m;
+  const double gx = cx / (6 * a), gy = cy / (6 * a);
+  m.centroid = o + Vec2(gx, gy);
+  // second moments about the local origin, then parallel-axis shift to the centroid
+  m.ixx = sxx / 12.0 - a * gy * gy;
+  m.iyy = syy / 12.0 - a * gx * gx;
+  m.ixy = sxy / 24.0 - a * gx * gy;
+  return m;
+}
+
+namespace {
+
+int orient(const Vec2& a, const Vec2& b, const Vec2& c) {
+  const double v = cross(b - a, c - a);
+  return (v > 0) - (v < 0);
+}
+
+bool on_segment(const Vec2& a, const Vec2& b, const Vec2& q) {
+  return std::min(a.x(), b.x()) <= q.x() && q.x() <= std::max(a.x(), b.x()) &&
+         std::min(a.y(), b.y()) <= q.y() && q.y() <= std::max(a.y(), b.y());
+}
+
+bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const int o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
+  if (o1 != o2 && o3 != o4) return true;
+  if (o1 == 0 && on_segment(a, b, c)) return true;
+  if (o2 == 0 && on_segment(a, b, d)) return true;
+  if (o3 == 0 && on_segment(c, d, a)) return true;
+  if (o4 == 0 && on_segment(c, d, b)) return true;
+  return false;
+}
+
+}  // namespace
+
+std::pair<int, int> find_self_intersection(const Polygon& p) {
+  const int n = static_cast<int>(p.size());
+  // sweep over x: edges sorted by their left end, compared while x-intervals overlap
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  auto xmin = [&](int e) { return std::min(p[e].x(), p[(e + 1) % n].x()); };
+  auto xmax = [&](int e) { return std::max(p[e].x(), p[(e + 1) % n].x()); };
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return xmin(a) < xmin(b); });
+  for (int ii = 0; ii < n; ++ii) {
+    const int e = order[ii];
+    const Vec2 &a = p[e], &b = p[(e + 1) % n];
+    const double ylo = std::min(a.y(), b.y()), yhi = std::max(a.y(), b.y()), xh = xmax(e);
+    for (int jj = ii + 1; jj < n && xmin(order[jj]) <= xh; ++jj) {
+      const int f = order[jj];
+      const Vec2 &c = p[f], &d = p[(f + 1) % n];
+      if (std::max(c.y(), d.y()) < ylo || std::min(c.y(), d.y()) > yhi) continue;
+      const bool adjacent = (f == (e + 1) % n) || (e == (f + 1) % n);
+      if (adjacent) {
+        // neighbours share a vertex; they are bad only when they fold back onto each other
+        const Vec2 shared = (f == (e + 1) % n) ? b : a;
+        const Vec2 other_e = (f == (e + 1) % n) ? a : b;
+        const Vec2 other_f = (f == (e + 1) % n) ? d : c;
+        if (orient(shared, other_e, other_f) == 0 && (other_e - shared).dot(other_f - shared) > 0)
+          return {std::min(e, f), std::max(e, f)};
+        continue;
+      }
+      if (segments_touch(a, b, c, d)) return {std::min(e, f), std::max(e, f)};
+    }
+  }
+  return {-1, -1};
+}
+
+Polygon validate_polygon(const Polygon& in) {
+  for (size_t i = 0; i < in.size(); ++i)
+    if (!std::isfinite(in[i].x()) || !std::isfinite(in[i].y())) {
+      std::ostringstream s;
+      s << "outline vertex " << i << " is not finite (" << in[i].x() << ", " << in[i].y() << ")";
+      throw InputError(s.str());
+    }
+  Polygon p;
+  p.reserve(in.size());
+  for (const Vec2& v : in)
+    if (p.empty() || v != p.back()) p.push_back(v);
+  while (p.size() > 1 && p.front() == p.back()) p.pop_back();
+  if (p.size() < 3)
+    throw InputError("outline has " + std::to_string(p.size()) +
+                     " distinct vertices; a polygon needs at least 3");
+  const double a = signed_area(p);
+  if (!(std::abs(a) > 0.0)) throw InputError("outline has zero area (all vertices collinear)");
+  if (a < 0) std::reverse(p.begin(), p.end());
+  const auto hit = find_self_intersection(p);
+  if (hit.first >= 0) {
+    std::ostringstream s;
+    s << "outline is self-intersecting: edges " << hit.first << " and " << hit.second
+      << " cross or overlap";
+    throw InputError(s.str());
+  }
+  return p;
+}
+
+Polygon convex_hull(const Polygon& in) {
+  Polygon pts = in;
+  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+  const size_t n = pts.size();
+  if (n < 3) return pts;
+  Polygon h(2 * n);
+  size_t k = 0;
+  for (size_t i = 0; i < n; ++i) {
+    while (k >= 2 && cross(h[k - 1] - h[k - 2], pts[i] - h[k - 2]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = n - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 1] - h[k - 2], pts[i] - h[k - 2]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+Rect min_area_rect(const Polygon& hull) {
+  // the optimal rectangle has one side on a hull edge; for each edge direction project all
+  // hull vertices (O(h^2) is fine for grain hulls, which have at most a few hundred vertices)
+  Rect best;
+  double best_area = INFINITY;
+  const size_t n = hull.size();
+  if (n < 3) throw InputError("hull has fewer than 3 vertices");
+  for (size_t i = 0; i < n; ++i) {
+    Vec2 e = hull[(i + 1) % n] - hull[i];
+    const double len = e.norm();
+    if (len == 0) continue;
+    e /= len;
+    const Vec2 nrm(-e.y(), e.x());
+    double lo = INFINITY, hi = -INFINITY, lo2 = INFINITY, hi2 = -INFINITY;
+    for (const Vec2& v : hull) {
+      const double s = v.dot(e), t = v.dot(nrm);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+      lo2 = std::min(lo2, t);
+      hi2 = std::max(hi2, t);
+    }
+    const double area = (hi - lo) * (hi2 - lo2);
+    if (area < best_area) {
+      best_area = area;
+      const double a = hi - lo, b = hi2 - lo2;
+      best.center = e * (0.5 * (lo + hi)) + nrm * (0.5 * (lo2 + hi2));
+      if (a >= b) {
+        best.length = a, best.width = b, best.angle = std::atan2(e.y(), e.x());
+      } else {
+        best.length = b, best.width = a, best.angle = std::atan2(nrm.y(), nrm.x());
+      }
+    }
+  }
+  // fold the angle into (-pi/2, pi/2]
+  while (best.angle > M_PI / 2) best.angle -= M_PI;
+  while (best.angle <= -M_PI / 2) best.angle += M_PI;
+  return best;
+}
+
+namespace {
+
+Circle circle_two(const Vec2& a, const Vec2& b) { return {0.5 * (a + b), 0.5 * (a - b).norm()}; }
+
+Circle circle_three(const Vec2& a, const Vec2& b, const Vec2& c) {
+  const Vec2 u = b - a, v = c - a;
+  const double d = 2 * cross(u, v);
+  if (std::abs(d) < 1e-300) {
+    // collinear: the circle on the two farthest points
+    Circle c1 = circle_two(a, b), c2 = circle_two(a, c), c3 = circle_two(b, c);
+    if (c1.r >= c2.r && c1.r >= c3.r) return c1;
+    return c2.r >= c3.r ? c2 : c3;
+  }
+  const double uu = u.squaredNorm(), vv = v.squaredNorm();
+  const Vec2 o(v.y() * uu - u.y() * vv, u.x() * vv - v.x() * uu);
+  const Vec2 ctr = a + o / d;
+  return {ctr, (ctr - a).norm()};
+}
+
+bool contains(const Circle& c, const Vec2& p) {
+  return (p - c.c).norm() <= c.r * (1 + 1e-12) + 1e-300;
+}
+
+}  // namespace
+
+Circle min_enclosing_circle(const Polygon& in) {
+  // Welzl's move-to-front algorithm over the hull with a fixed pseudo-random order
+  Polygon pts = convex_hull(in);
+  if (pts.empty()) throw InputError("no points for the enclosing circle");
+  if (pts.size() == 1) return {pts[0], 0.0};
+  uint64_t state = 0x9E3779B97F4A7C15ull;
+  for (size_t i = pts.size() - 1; i > 0; --i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    std::swap(pts[i], pts[(state >> 33) % (i + 1)]);
+  }
+  Circle c{pts[0], 0.0};
+  for (size_t i = 1; i < pts.size(); ++i) {
+    if (contains(c, pts[i])) continue;
+    c = {pts[i], 0.0};
+    for (size_t j = 0; j < i; ++j) {
+      if (contains(c, pts[j])) continue;
+      c = circle_two(pts[i], pts[j]);
+      for (size_t k = 0; k < j; ++k)
+        if (!contains(c, pts[k])) c = circle_three(pts[i], pts[j], pts[k]);
+    }
+  }
+  return c;
+}
+
+bool point_in_polygon(const Polygon& p, const Vec2& q) {
+  bool inside = false;
+  const size_t n = p.size();
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2 &a = p[i], &b = p[j];
+    if ((a.y() > q.y()) != (b.y() > q.y())) {
+      const double x = a.x() + (q.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      if (q.x() < x) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double l2 = ab.squaredNorm();
+  double t = l2 > 0 ? (q - a).dot(ab) / l2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return (a + t * ab - q).norm();
+}
+
+double dist_to_boundary(const Polygon& p, const Vec2& q) {
+  double d = INFINITY;
+  const size_t n = p.size();
+  for (size_t i = 0, j = n - 1; i < n; j = i++) d = std::min(d, dist_point_segment(q, p[j], p[i]));
+  return d;
+}
+
+Polygon resample_uniform(const Polygon& p, int n) {
+  const size_t m = p.size();
+  std::vector<double> s(m + 1, 0.0);
+  for (size_t i = 0; i < m; ++i) s[i + 1] = s[i] + (p[(i + 1) % m] - p[i]).norm();
+  const double total = s[m];
+  Polygon out;
+  out.reserve(n);
+  size_t k = 0;
+  for (int i = 0; i < n; ++i) {
+    const double t = total * i / n;
+    while (k + 1 < m && s[k + 1] <= t) ++k;
+    const double seg = s[k + 1] - s[k];
+    const double f = seg > 0 ? (t - s[k]) / seg : 0.0;
+    out.push_back(p[k] + f * (p[(k + 1) % m] - p[k]));
+  }
+  return out;
+}
+
+Polygon merge_collinear(const Polygon& p) {
+  const size_t n = p.size();
+  if (n < 4) return p;
+  Polygon out;
+  out.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 &a = p[(i + n - 1) % n], &b = p[i], &c = p[(i + 1) % n];
+    const bool straight = cross(b - a, c - b) == 0.0 && (b - a).dot(c - b) > 0;
+    if (!straight) out.push_back(b);
+  }
+  return out.size() >= 3 ? out : p;
+}
+
+namespace {
+
+double line_dev(const Vec2& a, const Vec2& b, const Vec2& p) {
+  const Vec2 ab = b - a;
+  const double l = ab.norm();
+  return l > 0 ? std::abs(cross(ab, p - a)) / l : (p - a).norm();
+}
+
+}  // namespace
+
+std::vector<int> douglas_peucker_closed(const Polygon& pts, double tol) {
+  const int n = static_cast<int>(pts.size());
+  // split the closed curve at vertex 0 and the vertex farthest from it
+  int far = 0;
+  double dmax = -1;
+  for (int i = 0; i < n; ++i) {
+    const double d = (pts[i] - pts[0]).squaredNorm();
+    if (d > dmax) dmax = d, far = i;
+  }
+  std::vector<char> key(n, 0);
+  key[0] = key[far] = 1;
+  std::vector<std::pair<int, int>> stack{{0, far}, {far, n}};
+  while (!stack.empty()) {
+    const auto [a, b] = stack.back();
+    stack.pop_back();
+    if (b - a < 2) continue;
+    const Vec2 &pa = pts[a % n], &pb = pts[b % n];
+    int worst = -1;
+    double wd = tol;
+    for (int i = a + 1; i < b; ++i) {
+      const double d = line_dev(pa, pb, pts[i % n]);
+      if (d > wd) wd = d, worst = i;
+    }
+    if (worst < 0) continue;
+    key[worst % n] = 1;
+    stack.push_back({a, worst});
+    stack.push_back({worst, b});
+  }
+  std::vector<int> out;
+  for (int i = 0; i < n; ++i)
+    if (key[i]) out.push_back(i);
+  return out;
+}
+
+
+Polygon simplify_closed(const Polygon& p, double tol) {
+  if (tol <= 0 || p.size() < 4) return p;
+  Polygon out;
+  for (int i : douglas_peucker_closed(p, tol)) out.push_back(p[i]);
+  return out.size() >= 3 ? out : p;
+}
+
+}  // namespace clumpcore

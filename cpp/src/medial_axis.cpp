@@ -1,0 +1,168 @@
+#include "clumpcore/medial_axis.hpp"
+
+#include <CGAL/Segment_Delaunay_graph_2.h>
+#include <CGAL/Segment_Delaunay_graph_filtered_traits_2.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Gmpzf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+namespace clumpcore {
+
+namespace {
+
+using K = CGAL::Simple_cartesian<double>;
+// interval filter first; exact fallback on GMP floats (exact for every double input, and
+// faster than rationals on the many degenerate configurations of pixel outlines)
+using Gt = CGAL::Segment_Delaunay_graph_filtered_traits_without_intersections_2<
+    K, CGAL::Field_with_sqrt_tag, CGAL::Simple_cartesian<CGAL::Gmpzf>,
+    CGAL::Integral_domain_without_division_tag>;
+using SDG = CGAL::Segment_Delaunay_graph_2<Gt>;
+
+}  // namespace
+
+BoundaryDistance::BoundaryDistance(const Polygon& poly) : p_(poly) {
+  const int n = static_cast<int>(poly.size());
+  Vec2 hi = poly[0];
+  lo_ = poly[0];
+  double len = 0;
+  for (int i = 0; i < n; ++i) {
+    lo_ = lo_.cwiseMin(poly[i]);
+    hi = hi.cwiseMax(poly[i]);
+    len += (poly[(i + 1) % n] - poly[i]).norm();
+  }
+  // cells about four mean edge lengths wide, at most ~64 per side
+  const Vec2 ext = hi - lo_;
+  h_ = std::max({4.0 * len / n, ext.maxCoeff() / 64.0, 1e-300});
+  nx_ = std::max(1, static_cast<int>(std::ceil(ext.x() / h_)) + 1);
+  ny_ = std::max(1, static_cast<int>(std::ceil(ext.y() / h_)) + 1);
+  std::vector<std::vector<int>> cells(static_cast<size_t>(nx_) * ny_);
+  for (int i = 0; i < n; ++i) {
+    const Vec2 &a = poly[i], &b = poly[(i + 1) % n];
+    const int x0 = static_cast<int>((std::min(a.x(), b.x()) - lo_.x()) / h_);
+    const int x1 = static_cast<int>((std::max(a.x(), b.x()) - lo_.x()) / h_);
+    const int y0 = static_cast<int>((std::min(a.y(), b.y()) - lo_.y()) / h_);
+    const int y1 = static_cast<int>((std::max(a.y(), b.y()) - lo_.y()) / h_);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) cells[static_cast<size_t>(y) * nx_ + x].push_back(i);
+  }
+  start_.assign(cells.size() + 1, 0);
+  for (size_t c = 0; c < cells.size(); ++c) start_[c + 1] = start_[c] + cells[c].size();
+  items_.reserve(start_.back());
+  for (auto& c : cells) items_.insert(items_.end(), c.begin(), c.end());
+}
+
+double BoundaryDistance::operator()(const Vec2& q) const {
+  // search rings of cells outward until the ring's inner distance exceeds the best found
+  const int n = static_cast<int>(p_.size());
+  const int cx = std::clamp(static_cast<int>((q.x() - lo_.x()) / h_), 0, nx_ - 1);
+  const int cy = std::clamp(static_cast<int>((q.y() - lo_.y()) / h_), 0, ny_ - 1);
+  // distance from q to the grid's box (q may lie outside it)
+  const double ox = std::max({lo_.x() - q.x(), q.x() - (lo_.x() + nx_ * h_), 0.0});
+  const double oy = std::max({lo_.y() - q.y(), q.y() - (lo_.y() + ny_ * h_), 0.0});
+  const double outside = std::hypot(ox, oy);
+  double best = INFINITY;
+  const int rmax = std::max(nx_, ny_);
+  for (int ring = 0; ring <= rmax; ++ring) {
+    if ((ring - 1) * h_ + outside > best) break;
+    for (int y = cy - ring; y <= cy + ring; ++y) {
+      if (y < 0 || y >= ny_) continue;
+      const bool edge_row = (y == cy - ring || y == cy + ring);
+      for (int x = cx - ring; x <= cx + ring; x += (edge_row ? 1 : 2 * ring)) {
+        if (x >= 0 && x < nx_) {
+          const size_t c = static_cast<size_t>(y) * nx_ + x;
+          for (int k = start_[c]; k < start_[c + 1]; ++k) {
+            const int e = items_[k];
+            best = std::min(best, dist_point_segment(q, p_[e], p_[(e + 1) % n]));
+          }
+        }
+        if (ring == 0) break;
+      }
+    }
+  }
+  return best;
+}
+
+namespace {
+
+// Segment Delaunay graph of the polygon edges listed in `edges` (all when empty).
+void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges) {
+  const int n = static_cast<int>(poly.size());
+  // points first, then the edges between their handles (avoids re-locating shared end points)
+  std::vector<SDG::Vertex_handle> vh(n);
+  std::vector<char> used(n, edges.empty() ? 1 : 0);
+  for (int e : edges) used[e] = used[(e + 1) % n] = 1;
+  for (int i = 0; i < n; ++i)
+    if (used[i]) vh[i] = sdg.insert(K::Point_2(poly[i].x(), poly[i].y()));
+  if (edges.empty()) {
+    for (int i = 0; i < n; ++i) sdg.insert(vh[i], vh[(i + 1) % n]);
+  } else {
+    for (int e : edges) sdg.insert(vh[e], vh[(e + 1) % n]);
+  }
+}
+
+// Voronoi vertices strictly inside the polygon, with their true clearance.
+template <class F>
+void interior_vertices(const SDG& sdg, const Polygon& poly, const BoundaryDistance& dist, F&& emit) {
+  double scale = 0;
+  for (const Vec2& v : poly) scale = std::max(scale, v.cwiseAbs().maxCoeff());
+  const double eps = 1e-12 * std::max(scale, 1.0);
+  for (auto f = sdg.finite_faces_begin(); f != sdg.finite_faces_end(); ++f) {
+    const K::Point_2 pp = sdg.primal(f);
+    const Vec2 q(CGAL::to_double(pp.x()), CGAL::to_double(pp.y()));
+    // degenerate faces (collinear runs of pixel edges) can put their dual far away
+    if (!std::isfinite(q.x()) || !std::isfinite(q.y())) continue;
+    if (!point_in_polygon(poly, q)) continue;
+    const double r = dist(q);
+    if (!(r > eps)) continue;
+    emit(f, q, r);
+  }
+}
+
+}  // namespace
+
+MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
+  SDG sdg;
+  build_sdg(sdg, poly, {});
+  BoundaryDistance dist(poly);
+  MedialAxis ma;
+  std::map<SDG::Face_handle, int> index;
+  interior_vertices(sdg, poly, dist, [&](SDG::Face_handle f, const Vec2& q, double r) {
+    index[f] = static_cast<int>(ma.vertices.size());
+    ma.vertices.push_back(q);
+    ma.radius.push_back(r);
+  });
+  if (ma.vertices.empty())
+    throw ComputeError("segment Voronoi diagram has no vertex inside the outline (" +
+                       std::to_string(poly.size()) + " vertices)");
+  const auto it = std::max_element(ma.radius.begin(), ma.radius.end());
+  const size_t k = static_cast<size_t>(it - ma.radius.begin());
+  ma.mic = {ma.vertices[k], *it};
+
+  if (with_edges) {
+    for (auto e = sdg.finite_edges_begin(); e != sdg.finite_edges_end(); ++e) {
+      const SDG::Face_handle f = e->first, g = f->neighbor(e->second);
+      const auto a = index.find(f), b = index.find(g);
+      if (a == index.end() || b == index.end()) continue;
+      // an edge between two sites that are an edge and its own end point touches the boundary
+      const SDG::Vertex_handle s1 = f->vertex(SDG::ccw(e->second));
+      const SDG::Vertex_handle s2 = f->vertex(SDG::cw(e->second));
+      if (s1->site().is_point() != s2->site().is_point()) {
+        const auto& seg = s1->site().is_segment() ? s1->site() : s2->site();
+        const auto& pt = s1->site().is_point() ? s1->site() : s2->site();
+        if (seg.segment().source() == pt.point() || seg.segment().target() == pt.point()) continue;
+      }
+      ma.edges.emplace_back(std::min(a->second, b->second), std::max(a->second, b->second));
+    }
+    std::sort(ma.edges.begin(), ma.edges.end());
+    ma.edges.erase(std::unique(ma.edges.begin(), ma.edges.end()), ma.edges.end());
+  }
+  return ma;
+}
+
+Circle max_inscribed_circle(const Polygon& poly) { return medial_axis(poly, false).mic; }
+
+}  // namespace clumpcore

@@ -1,0 +1,367 @@
+#include "clumpcore/shape.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#ifdef CLUMPCORE_OPENMP
+#include <omp.h>
+#endif
+
+namespace clumpcore {
+
+void RoundnessParams::check() const {
+  auto bad = [](const std::string& name, double v, const std::string& why) {
+    std::ostringstream s;
+    s << "roundness parameter " << name << " = " << v << " is invalid: " << why;
+    throw InputError(s.str());
+  };
+  if (!(std_diameter > 0) || !std::isfinite(std_diameter)) bad("std_diameter", std_diameter, "must be > 0");
+  if (!(spacing > 0) || !(spacing <= std_diameter / 8)) bad("spacing", spacing, "must be in (0, std_diameter/8]");
+  if (!(loess_span >= 0 && loess_span < 0.5)) bad("loess_span", loess_span, "must be in [0, 0.5)");
+  if (!(min_window_px >= 0) || !std::isfinite(min_window_px)) bad("min_window_px", min_window_px, "must be >= 0");
+  if (!(max_dev > 0) || !std::isfinite(max_dev)) bad("max_dev", max_dev, "must be > 0");
+  if (!(inside_factor > 0 && inside_factor <= 1)) bad("inside_factor", inside_factor, "must be in (0, 1]");
+  if (!(flat_factor > 0) || !std::isfinite(flat_factor)) bad("flat_factor", flat_factor, "must be > 0");
+  if (!(fit_tolerance > 0) || !std::isfinite(fit_tolerance)) bad("fit_tolerance", fit_tolerance, "must be > 0");
+  if (!(pixel_tolerance >= 0) || !std::isfinite(pixel_tolerance)) bad("pixel_tolerance", pixel_tolerance, "must be >= 0");
+  if (!(max_dev_px >= 0) || !std::isfinite(max_dev_px)) bad("max_dev_px", max_dev_px, "must be >= 0");
+  if (min_corner_points < 3) bad("min_corner_points", min_corner_points, "must be >= 3");
+}
+
+int Measurement::RL() const { return static_cast<int>(std::lround(100.0 * R)); }
+int Measurement::SL() const { return static_cast<int>(std::lround(100.0 * S)); }
+
+Polygon loess_closed(const Polygon& pts, double span, int min_points) {
+  const int n = static_cast<int>(pts.size());
+  int q = std::max(static_cast<int>(std::lround(span * n)), min_points);
+  q = std::min(q, n / 2);
+  if (q % 2 == 0) ++q;
+  if (q < 5) return pts;  // a quadratic needs more than 3 points to smooth anything
+  const int m = (q - 1) / 2;
+  // equivalent kernel of a tricube-weighted local quadratic fit on equally spaced points
+  Eigen::Matrix3d xtwx = Eigen::Matrix3d::Zero();
+  std::vector<double> w(q);
+  for (int t = -m; t <= m; ++t) {
+    const double u = std::abs(t) / (m + 1.0);
+    w[t + m] = std::pow(1 - u * u * u, 3);
+    const Eigen::Vector3d x(1.0, t, double(t) * t);
+    xtwx += w[t + m] * x * x.transpose();
+  }
+  const Eigen::Vector3d row = xtwx.inverse().row(0).transpose();
+  std::vector<double> kern(q);
+  for (int t = -m; t <= m; ++t) kern[t + m] = w[t + m] * row.dot(Eigen::Vector3d(1.0, t, double(t) * t));
+  Polygon out(n, Vec2::Zero());
+  for (int i = 0; i < n; ++i) {
+    Vec2 s = Vec2::Zero();
+    for (int t = -m; t <= m; ++t) s += kern[t + m] * pts[((i + t) % n + n) % n];
+    out[i] = s;
+  }
+  return out;
+}
+
+std::vector<int> discretise_closed(const Polygon& pts, double tol) { return douglas_peucker_closed(pts, tol); }
+
+Circle fit_circle(const Polygon& pts) {
+  const int n = static_cast<int>(pts.size());
+  if (n < 3) throw InputError("a circle fit needs at least 3 points");
+  Vec2 mean = Vec2::Zero();
+  for (const Vec2& p : pts) mean += p;
+  mean /= n;
+  // Kåsa: minimise sum (x^2 + y^2 + D x + E y + F)^2 on centred coordinates
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (const Vec2& p0 : pts) {
+    const Vec2 p = p0 - mean;
+    const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+    a += row * row.transpose();
+    rhs -= row * p.squaredNorm();
+  }
+  const Eigen::Vector3d sol = a.ldlt().solve(rhs);
+  Vec2 c(-0.5 * sol[0], -0.5 * sol[1]);
+  double r2 = c.squaredNorm() - sol[2];
+  if (!(r2 > 0) || !std::isfinite(r2)) return {mean, INFINITY};
+  double r = std::sqrt(r2);
+  // Gauss–Newton on the geometric residuals |p - c| - r
+  for (int it = 0; it < 20; ++it) {
+    Eigen::Matrix3d jtj = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d jtr = Eigen::Vector3d::Zero();
+    for (const Vec2& p0 : pts) {
+      const Vec2 v = (p0 - mean) - c;
+      const double dist = v.norm();
+      if (dist == 0) continue;
+      const Eigen::Vector3d jrow(-v.x() / dist, -v.y() / dist, -1.0);
+      const double res = dist - r;
+      jtj += jrow * jrow.transpose();
+      jtr += jrow * res;
+    }
+    const Eigen::Vector3d step = jtj.ldlt().solve(-jtr);
+    if (!step.allFinite()) break;
+    c += Vec2(step[0], step[1]);
+    r += step[2];
+    if (step.norm() < 1e-12 * std::max(1.0, r)) break;
+  }
+  if (!(r > 0) || !std::isfinite(r)) return {mean, INFINITY};
+  return {c + mean, r};
+}
+
+namespace {
+
+struct Run {
+  int k0, k1;  // key-vertex positions (k1 may exceed the key count: cyclic)
+};
+
+class CornerFinder {
+ public:
+  CornerFinder(const Polygon& s, const std::vector<int>& keys, double r_ins,
+               const RoundnessParams& prm, int min_points, double tol)
+      : tol_(tol), s_(s), keys_(keys), r_ins_(r_ins), prm_(prm), dist_(s), n_(static_cast<int>(s.size())),
+        min_points_(std::max(min_points, prm.min_corner_points)) {}
+
+  std::vector<Corner> find() {
+    const int nk = static_cast<int>(keys_.size());
+    std::vector<char> part(nk), convex(nk);
+    for (int j = 0; j < nk; ++j) part[j] = corner_part(j);
+    for (int j = 0; j < nk; ++j) {
+      const Vec2 &a = key(j - 1), &b = key(j), &c = key(j + 1);
+      convex[j] = cross(b - a, c - b) > 0;
+    }
+    // a run is a maximal cyclic sequence of corner-part segments joined at convex vertices
+    // (segment j runs from key j to key j+1)
+    std::vector<char> join(nk);  // join[j]: segments j-1 and j belong to one run
+    for (int j = 0; j < nk; ++j) join[j] = part[j] && part[(j - 1 + nk) % nk] && convex[j];
+    std::vector<Corner> corners;
+    int start = -1;
+    for (int j = 0; j < nk; ++j)
+      if (part[j] && !join[j]) { start = j; break; }
+    if (start < 0) {
+      bool any = false;
+      for (int j = 0; j < nk; ++j) any |= part[j];
+      if (!any) return corners;
+      // the whole outline is one run: try a single circle, else open it at its flattest chord
+      Corner c;
+      if (accept(0, n_, c)) {
+        corners.push_back(c);
+        return corners;
+      }
+      int flat = 0;
+      for (int j = 1; j < nk; ++j)
+        if (radius_of(j) > radius_of(flat)) flat = j;
+      process({flat + 1, flat + nk}, corners);
+      return corners;
+    }
+    for (int j0 = start; j0 < start + nk;) {
+      const int j = j0 % nk;
+      if (!part[j] || (j0 != start && join[j])) { ++j0; continue; }
+      int j1 = j0 + 1;
+      while (j1 < start + nk && join[j1 % nk]) ++j1;
+      process({j0, j1}, corners);
+      j0 = j1;
+    }
+    merge(corners);
+    return corners;
+  }
+
+  // Neighbouring corners that one accepted circle fits together are one corner: noise can
+  // split a long arc into short runs whose separate fits are unreliable.
+  void merge(std::vector<Corner>& cs) const {
+    std::sort(cs.begin(), cs.end(), [](const Corner& a, const Corner& b) { return a.first < b.first; });
+    bool changed = true;
+    while (changed && cs.size() > 1) {
+      changed = false;
+      for (size_t i = 0; i < cs.size() && cs.size() > 1; ++i) {
+        const size_t k = (i + 1) % cs.size();
+        const int a = cs[i].first;
+        const int len = (cs[k].last - a + n_) % n_ + 1;
+        if (len >= n_ || len <= 0) continue;
+        Corner c;
+        if (!accept(a, a + len, c)) continue;
+        cs[i] = c;
+        cs.erase(cs.begin() + static_cast<long>(k));
+        if (k < i) --i;  // the wrapped pair: the first corner was removed
+        changed = true;
+      }
+    }
+  }
+
+ private:
+  double tol_;  // digitisation tolerance in standard units
+  const Vec2& key(int j) const {
+    const int nk = static_cast<int>(keys_.size());
+    return s_[keys_[((j % nk) + nk) % nk]];
+  }
+  // index of key vertex j on the unrolled outline (monotone in j)
+  int idx(int j) const {
+    const int nk = static_cast<int>(keys_.size());
+    const int wrap = (j >= 0) ? j / nk : -((-j + nk - 1) / nk);
+    return keys_[j - wrap * nk] + wrap * n_;
+  }
+  // signed outward sagitta of segment j and its radius of curvature (circle through chord)
+  double radius_of(int j) const {
+    const int a = idx(j), b = idx(j + 1);
+    const Vec2 &pa = s_[a % n_], &pb = s_[b % n_];
+    const Vec2 ab = pb - pa;
+    const double l = ab.norm();
+    if (l == 0) return INFINITY;
+    double best = 0;
+    for (int i = a + 1; i < b; ++i) {
+      const double dev = -cross(ab, s_[i % n_] - pa) / l;  // > 0 outward for positive polygons
+      if (std::abs(dev) > std::abs(best)) best = dev;
+    }
+    if (!(best > 0)) return INFINITY;  // straight or concave
+    return (0.25 * l * l + best * best) / (2 * best);
+  }
+  bool corner_part(int j) const { return radius_of(j) <= prm_.flat_factor * r_ins_; }
+
+  // fit a circle to outline points [a, b) (unrolled indices) and apply the acceptance rules
+  bool accept(int a, int b, Corner& out) const {
+    if (b - a < min_points_) return false;
+    Polygon pts;
+    pts.reserve(b - a);
+    for (int i = a; i < b; ++i) pts.push_back(s_[i % n_]);
+    const Circle c = fit_circle(pts);
+    if (!std::isfinite(c.r) || !point_in_polygon(s_, c.c)) return false;
+    // inside the grain, up to the factor and the digitisation tolerance
+    if (dist_(c.c) < prm_.inside_factor * c.r - tol_) return false;
+    // every fitted point close to the circle
+    const double tol = prm_.fit_tolerance * c.r + tol_;
+    for (const Vec2& q : pts)
+      if (std::abs((q - c.c).norm() - c.r) > tol) return false;
+    // the fitted arc must turn the way the outline does (centre on the inner side)
+    const Vec2 mid = s_[((a + b) / 2) % n_];
+    const Vec2 tan = s_[((a + b) / 2 + 1) % n_] - s_[((a + b) / 2 - 1 + n_) % n_];
+    if (cross(tan, c.c - mid) <= 0) return false;
+    out.circle = {c.c, std::min(c.r, r_ins_)};
+    out.first = a % n_;
+    out.last = (b - 1) % n_;
+    return true;
+  }
+
+  // a run of segments [k0, k1): fit, else split at its middle key vertex, else trim the ends
+  void process(Run run, std::vector<Corner>& out) const {
+    int a = idx(run.k0), b = idx(run.k1) + 1;
+    Corner c;
+    if (accept(a, b, c)) {
+      out.push_back(c);
+      return;
+    }
+    if (run.k1 - run.k0 >= 2) {
+      const int mid = (run.k0 + run.k1) / 2;
+      process({run.k0, mid}, out);
+      process({mid, run.k1}, out);
+      return;
+    }
+    // peel the end point farther from the current fit until the fit is accepted
+    while (b - a - 1 >= min_points_) {
+      Polygon pts;
+      for (int i = a; i < b; ++i) pts.push_back(s_[i % n_]);
+      const Circle f = fit_circle(pts);
+      if (!std::isfinite(f.r)) return;
+      const double ea = std::abs((s_[a % n_] - f.c).norm() - f.r);
+      const double eb = std::abs((s_[(b - 1) % n_] - f.c).norm() - f.r);
+      (ea > eb) ? ++a : --b;
+      if (accept(a, b, c)) {
+        out.push_back(c);
+        return;
+      }
+    }
+  }
+
+  const Polygon& s_;
+  const std::vector<int>& keys_;
+  double r_ins_;
+  const RoundnessParams& prm_;
+  BoundaryDistance dist_;
+  int n_;
+  int min_points_;
+};
+
+}  // namespace
+
+Measurement measure(const Polygon& outline, const RoundnessParams& prm) {
+  prm.check();
+  const Polygon p = validate_polygon(outline);
+  Measurement m;
+  const Moments mo = moments(p);
+  m.area = mo.area;
+  m.centroid = mo.centroid;
+  m.perimeter = perimeter(p);
+  m.d = 2 * std::sqrt(m.area / M_PI);
+
+  // bounding shapes and sphericities
+  const Polygon hull = convex_hull(p);
+  m.box = min_area_rect(hull);
+  m.mec = min_enclosing_circle(hull);
+  m.mic = max_inscribed_circle(p);
+  {
+    Eigen::Matrix2d cov;
+    cov << mo.iyy, mo.ixy, mo.ixy, mo.ixx;  // [[∫x², ∫xy], [∫xy, ∫y²]]
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+    const double l1 = std::max(es.eigenvalues()[1], 0.0), l2 = std::max(es.eigenvalues()[0], 0.0);
+    m.ellipse_major = 4 * std::sqrt(l1 / m.area);  // full axes: ∫x²/A = a²/4 for an ellipse
+    m.ellipse_minor = 4 * std::sqrt(l2 / m.area);
+    const Eigen::Vector2d v = es.eigenvectors().col(1);
+    m.ellipse_angle = std::atan2(v.y(), v.x());
+    if (m.ellipse_angle > M_PI / 2) m.ellipse_angle -= M_PI;
+    if (m.ellipse_angle <= -M_PI / 2) m.ellipse_angle += M_PI;
+    m.S_ellipse = l1 > 0 ? std::sqrt(l2 / l1) : 1.0;
+  }
+  m.S = m.box.length > 0 ? m.box.width / m.box.length : 1.0;
+  m.S_area = m.area / (M_PI * m.mec.r * m.mec.r);
+  m.S_diameter = m.d / (2 * m.mec.r);
+  m.S_circle_ratio = m.mic.r / m.mec.r;
+
+  // roundness on the outline standardised to d = std_diameter
+  m.scale = prm.std_diameter / m.d;
+  Polygon q(p.size());
+  for (size_t i = 0; i < p.size(); ++i) q[i] = (p[i] - m.centroid) * m.scale;
+  const int n = std::max(64, static_cast<int>(std::lround(perimeter(q) / prm.spacing)));
+  const int min_win = static_cast<int>(std::lround(prm.min_window_px * m.scale / prm.spacing));
+  const Polygon s = loess_closed(resample_uniform(q, n), prm.loess_span, min_win);
+  // a corner narrower than half the smoothing window is an artefact of the smoothing
+  const int window = std::max(static_cast<int>(std::lround(prm.loess_span * n)), min_win);
+  m.key_points = discretise_closed(s, std::max(prm.max_dev, prm.max_dev_px * m.scale));
+  const double r_ins = m.mic.r * m.scale;
+  std::vector<Corner> corners =
+      CornerFinder(s, m.key_points, r_ins, prm, window / 2, prm.pixel_tolerance * m.scale).find();
+  if (corners.empty())  // corners sharper than the smoothing window: fit them anyway
+    corners = CornerFinder(s, m.key_points, r_ins, prm, 0, prm.pixel_tolerance * m.scale).find();
+  std::sort(corners.begin(), corners.end(),
+            [](const Corner& a, const Corner& b) { return a.first < b.first; });
+  double sum = 0;
+  for (Corner& c : corners) {
+    sum += c.circle.r;
+    c.circle.c = c.circle.c / m.scale + m.centroid;
+    c.circle.r /= m.scale;
+  }
+  m.R = corners.empty() ? NAN : sum / corners.size() / r_ins;
+  m.corners = std::move(corners);
+  m.smoothed.resize(s.size());
+  for (size_t i = 0; i < s.size(); ++i) m.smoothed[i] = s[i] / m.scale + m.centroid;
+  m.S_perimeter = M_PI * m.d / perimeter(m.smoothed);
+  return m;
+}
+
+BatchResult measure_batch(const std::vector<Polygon>& outlines, const RoundnessParams& prm,
+                          int threads) {
+  prm.check();
+  const long n = static_cast<long>(outlines.size());
+  BatchResult out;
+  out.results.resize(n);
+  out.errors.resize(n);
+#ifdef CLUMPCORE_OPENMP
+  const int nt = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
+#endif
+  for (long i = 0; i < n; ++i) {
+    try {
+      out.results[i] = measure(outlines[i], prm);
+    } catch (const std::exception& e) {
+      out.errors[i] = e.what();
+    }
+  }
+  return out;
+}
+
+}  // namespace clumpcore

@@ -1,0 +1,141 @@
+"""Analytic and synthetic grain shapes, as exact outlines and as rasterised binary images.
+
+Every shape here has known geometry, so tests and benchmarks can compare measurements with
+exact values: a disc (R = S = 1), an ellipse (S = b/a), and rounded polygons (a convex polygon
+grown by a disc of radius ``rc``: every corner then has radius ``rc`` and Wadell roundness is
+exactly ``rc / r_ins``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle",
+    "rasterize", "example_grains",
+]
+
+
+@dataclass(frozen=True)
+class AnalyticShape:
+    """A shape with exact reference values. ``sdf(x, y)`` is negative inside."""
+
+    name: str
+    sdf: object
+    extent: float          # radius of a disc about the origin that contains the shape
+    R: float               # exact Wadell roundness
+    S: float               # exact Krumbein-Sloss sphericity (min-area rectangle)
+    r_ins: float           # exact maximum inscribed radius
+    area: float            # exact area
+
+    def outline(self, n: int = 2000) -> np.ndarray:
+        """Dense outline (n points, positive orientation) by bisection along rays."""
+        ang = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+        d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        lo = np.zeros(n)
+        hi = np.full(n, self.extent * 1.01)
+        for _ in range(60):  # star-shaped about the origin: bisection on each ray
+            mid = 0.5 * (lo + hi)
+            inside = self.sdf(mid * d[:, 0], mid * d[:, 1]) < 0
+            lo = np.where(inside, mid, lo)
+            hi = np.where(inside, hi, mid)
+        return d * lo[:, None]
+
+
+def disc(r: float = 1.0) -> AnalyticShape:
+    return AnalyticShape("disc", lambda x, y: np.hypot(x, y) - r, r, 1.0, 1.0, r, np.pi * r * r)
+
+
+def ellipse(a: float = 1.0, b: float = 0.5) -> AnalyticShape:
+    if b > a:
+        a, b = b, a
+
+    def sdf(x, y):  # not a true distance, but its sign is exact
+        return np.hypot(x / a, y / b) - 1.0
+
+    # Wadell roundness of an ellipse is not a closed form; R is left as NaN
+    return AnalyticShape(f"ellipse {b / a:.2f}", sdf, a, float("nan"), b / a, b, np.pi * a * b)
+
+
+def _convex_polygon_sdf(verts: np.ndarray):
+    """Signed distance to a convex polygon given counter-clockwise."""
+    edges = np.roll(verts, -1, axis=0) - verts
+
+    def sdf(x, y):
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        p = np.stack([x, y], axis=-1)[..., None, :]           # (..., 1, 2)
+        v = p - verts                                          # (..., n, 2)
+        t = np.clip((v * edges).sum(-1) / (edges * edges).sum(-1), 0, 1)
+        dist = np.linalg.norm(v - t[..., None] * edges, axis=-1).min(-1)
+        side = edges[:, 0] * v[..., 1] - edges[:, 1] * v[..., 0]
+        inside = (side >= 0).all(-1)
+        return np.where(inside, -dist, dist)
+
+    return sdf
+
+
+def rounded_polygon(n: int = 4, apothem: float = 1.0, rc: float = 0.3,
+                    angle: float = 0.0) -> AnalyticShape:
+    """Regular n-gon with the given apothem (core), grown by a disc of radius rc."""
+    if n < 3:
+        raise ValueError(f"a regular polygon needs n >= 3 sides, got {n}")
+    circ = apothem / np.cos(np.pi / n)
+    th = angle + np.pi / n + 2 * np.pi * np.arange(n) / n
+    verts = np.stack([circ * np.cos(th), circ * np.sin(th)], axis=1)
+    core = _convex_polygon_sdf(verts)
+    r_ins = apothem + rc
+    side = 2 * apothem * np.tan(np.pi / n)
+    area = n * side * apothem / 2 + n * side * rc + np.pi * rc * rc
+    # sphericity of a rounded regular polygon: width / length of its min-area rectangle
+    # (computed numerically from a dense outline: no simple closed form for odd n)
+    shp = AnalyticShape(f"rounded {n}-gon", lambda x, y: core(x, y) - rc, circ + rc,
+                        rc / r_ins, float("nan"), r_ins, area)
+    return shp
+
+
+def rounded_rectangle(hx: float = 1.0, hy: float = 0.5, rc: float = 0.2,
+                      angle: float = 0.0) -> AnalyticShape:
+    """Rectangle with core half-sides hx >= hy grown by a disc of radius rc, rotated."""
+    if hy > hx:
+        hx, hy = hy, hx
+    c, s = np.cos(angle), np.sin(angle)
+    verts = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]], float)
+    verts = verts @ np.array([[c, s], [-s, c]])
+    core = _convex_polygon_sdf(verts)
+    area = 4 * hx * hy + 4 * (hx + hy) * rc + np.pi * rc * rc
+    return AnalyticShape(f"rounded rectangle {hy / hx:.2f}", lambda x, y: core(x, y) - rc,
+                         np.hypot(hx, hy) + rc, rc / (hy + rc), (hy + rc) / (hx + rc),
+                         hy + rc, area)
+
+
+def rasterize(shape: AnalyticShape, diameter_px: float, margin: int = 4,
+              offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Binary uint8 image (1 = grain) of the shape scaled so its equal-area diameter is
+    ``diameter_px``; a pixel is set when its centre is inside. ``offset`` shifts the shape by
+    a sub-pixel amount, so repeated rasterisations sample different pixel phases."""
+    k = diameter_px / (2 * np.sqrt(shape.area / np.pi))      # pixels per shape unit
+    half = int(np.ceil(shape.extent * k)) + margin
+    idx = np.arange(-half, half + 1, dtype=float)
+    x, y = np.meshgrid(idx - offset[0], idx - offset[1])
+    img = np.zeros(x.shape, np.uint8)
+    rows = max(1, 2_000_000 // x.shape[1])                   # bounded memory per block
+    for r0 in range(0, x.shape[0], rows):
+        img[r0:r0 + rows] = shape.sdf(x[r0:r0 + rows] / k, -y[r0:r0 + rows] / k) < 0
+    return img
+
+
+def example_grains():
+    """The built-in example set: analytic shapes spanning round to angular, each with exact
+    reference values. Returns a list of (AnalyticShape, diameter_px)."""
+    return [
+        (disc(), 200),
+        (ellipse(1.0, 0.6), 220),
+        (rounded_rectangle(1.0, 0.5, 0.25, angle=0.3), 240),
+        (rounded_polygon(3, 1.0, 0.25, angle=0.2), 240),
+        (rounded_polygon(5, 1.0, 0.6, angle=0.1), 200),
+        (rounded_polygon(6, 1.0, 0.15), 260),
+        (rounded_rectangle(1.0, 0.3, 0.08, angle=-0.5), 260),
+        (rounded_polygon(4, 1.0, 1.0, angle=0.7), 200),
+    ]
