@@ -122,7 +122,10 @@ Polygon validate_polygon(const Polygon& in) {
     throw InputError("outline has " + std::to_string(p.size()) +
                      " distinct vertices; a polygon needs at least 3");
   const double a = signed_area(p);
-  if (!(std::abs(a) > 0.0)) throw InputError("outline has zero area (all vertices collinear)");
+  Vec2 lo = p[0], hi = p[0];
+  for (const Vec2& v : p) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  if (!(std::abs(a) > 1e-12 * (hi - lo).squaredNorm()))
+    throw InputError("outline has zero area (all vertices collinear or nearly so)");
   if (a < 0) std::reverse(p.begin(), p.end());
   const auto hit = find_self_intersection(p);
   if (hit.first >= 0) {

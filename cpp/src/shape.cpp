@@ -108,6 +108,12 @@ Circle fit_circle(const Polygon& pts) {
 
 namespace {
 
+double line_dev(const Vec2& a, const Vec2& b, const Vec2& p) {
+  const Vec2 ab = b - a;
+  const double l = ab.norm();
+  return l > 0 ? std::abs(cross(ab, p - a)) / l : (p - a).norm();
+}
+
 struct Run {
   int k0, k1;  // key-vertex positions (k1 may exceed the key count: cyclic)
 };
@@ -132,13 +138,20 @@ class CornerFinder {
     std::vector<char> join(nk);  // join[j]: segments j-1 and j belong to one run
     for (int j = 0; j < nk; ++j) join[j] = part[j] && part[(j - 1 + nk) % nk] && convex[j];
     std::vector<Corner> corners;
+    // an outline that one circle fits within tolerance is a disc: a single corner, R = 1
+    Corner whole;
+    if (accept(0, n_, whole)) return {whole};
     int start = -1;
     for (int j = 0; j < nk; ++j)
       if (part[j] && !join[j]) { start = j; break; }
     if (start < 0) {
       bool any = false;
       for (int j = 0; j < nk; ++j) any |= part[j];
-      if (!any) return corners;
+      if (!any) {
+        sharp_vertices(part, corners);
+        merge(corners);
+        return corners;
+      }
       // the whole outline is one run: try a single circle, else open it at its flattest chord
       Corner c;
       if (accept(0, n_, c)) {
@@ -159,8 +172,30 @@ class CornerFinder {
       process({j0, j1}, corners);
       j0 = j1;
     }
+    sharp_vertices(part, corners);
     merge(corners);
     return corners;
+  }
+
+  // A corner sharper than the discretisation sees: one convex key vertex turning by at least
+  // 20 degrees between two chords that are not corner parts. Fit the points around it.
+  void sharp_vertices(const std::vector<char>& part, std::vector<Corner>& out) const {
+    const int nk = static_cast<int>(keys_.size());
+    const int half = std::max(min_points_, prm_.min_corner_points) / 2 + 1;
+    for (int j = 0; j < nk; ++j) {
+      if (part[j] || part[(j - 1 + nk) % nk]) continue;
+      const Vec2 u = key(j) - key(j - 1), v = key(j + 1) - key(j);
+      const double turn = std::atan2(cross(u, v), u.dot(v));
+      if (turn < 20.0 * M_PI / 180.0) continue;
+      const int c = idx(j) + n_;  // keep unrolled indices non-negative
+      for (int w = half; w <= 4 * half; w += half) {
+        Corner cn;
+        if (accept(c - w, c + w + 1, cn)) {
+          out.push_back(cn);
+          break;
+        }
+      }
+    }
   }
 
   // Neighbouring corners that one accepted circle fits together are one corner: noise can
@@ -222,12 +257,18 @@ class CornerFinder {
     for (int i = a; i < b; ++i) pts.push_back(s_[i % n_]);
     const Circle c = fit_circle(pts);
     if (!std::isfinite(c.r) || !point_in_polygon(s_, c.c)) return false;
+    // a corner is sharper than the inscribed circle (up to the fit tolerance, for discs)
+    if (c.r > (1 + prm_.fit_tolerance) * r_ins_) return false;
     // inside the grain, up to the factor and the digitisation tolerance
     if (dist_(c.c) < prm_.inside_factor * c.r - tol_) return false;
     // every fitted point close to the circle
     const double tol = prm_.fit_tolerance * c.r + tol_;
     for (const Vec2& q : pts)
       if (std::abs((q - c.c).norm() - c.r) > tol) return false;
+    // ...and not all within the noise band of a straight line: that is a flat, not a corner
+    double sag = 0;
+    for (const Vec2& q : pts) sag = std::max(sag, line_dev(pts.front(), pts.back(), q));
+    if (sag <= tol_) return false;
     // the fitted arc must turn the way the outline does (centre on the inner side)
     const Vec2 mid = s_[((a + b) / 2) % n_];
     const Vec2 tan = s_[((a + b) / 2 + 1) % n_] - s_[((a + b) / 2 - 1 + n_) % n_];

@@ -1,0 +1,67 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "clumpcore/shape.hpp"
+
+using namespace clumpcore;
+
+TEST_CASE("loess on a closed curve reproduces straight runs and is exact on a parabola") {
+  // a local quadratic fit reproduces any quadratic; check on a long straight edge segment
+  Polygon p;
+  for (int i = 0; i < 200; ++i) p.push_back({double(i), 0.002 * (i - 100) * (i - 100)});
+  for (int i = 199; i >= 0; --i) p.push_back({double(i), 100.0});
+  const Polygon s = loess_closed(p, 0.05);
+  for (int i = 20; i < 180; ++i) {  // away from the two corners
+    CHECK(s[i].x() == doctest::Approx(p[i].x()).epsilon(1e-9));
+    CHECK(s[i].y() == doctest::Approx(p[i].y()).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("circle fit recovers a circle from a short noisy-free arc") {
+  Polygon arc;
+  for (int i = 0; i < 30; ++i) {
+    const double t = 0.3 + 0.02 * i;
+    arc.push_back({5 + 7 * std::cos(t), -2 + 7 * std::sin(t)});
+  }
+  const Circle c = fit_circle(arc);
+  CHECK(c.r == doctest::Approx(7).epsilon(1e-9));
+  CHECK(c.c.x() == doctest::Approx(5).epsilon(1e-9));
+  CHECK(c.c.y() == doctest::Approx(-2).epsilon(1e-9));
+}
+
+TEST_CASE("a smooth disc measures R = 1, S = 1 and d exactly") {
+  Polygon p;
+  for (int i = 0; i < 720; ++i) {
+    const double t = 2 * M_PI * i / 720;
+    p.push_back({100 * std::cos(t), 100 * std::sin(t)});
+  }
+  const Measurement m = measure(p);
+  CHECK(m.R == doctest::Approx(1.0).epsilon(1e-3));
+  CHECK(m.S == doctest::Approx(1.0).epsilon(1e-3));
+  CHECK(m.d == doctest::Approx(200).epsilon(1e-3));
+}
+
+TEST_CASE("a rounded square measures R = rc / r_ins") {
+  // square of half side 60 grown by rc = 30: r_ins = 90, R = 1/3
+  Polygon p;
+  const double a = 60, rc = 30;
+  for (int k = 0; k < 4; ++k) {
+    const double th0 = k * M_PI / 2;
+    const Vec2 c(a * (k == 0 || k == 3 ? 1 : -1), a * (k < 2 ? 1 : -1));
+    for (int i = 0; i <= 60; ++i) {
+      const double t = th0 + (M_PI / 2) * i / 60.0;
+      p.push_back(c + rc * Vec2(std::cos(t), std::sin(t)));
+    }
+  }
+  const Measurement m = measure(p);
+  CHECK(m.mic.r == doctest::Approx(90).epsilon(1e-9));
+  CHECK(m.R == doctest::Approx(1.0 / 3).epsilon(0.02));
+  CHECK(m.corners.size() == 4);
+}
+
+TEST_CASE("bad parameters are named") {
+  RoundnessParams p;
+  p.loess_span = -1;
+  CHECK_THROWS_WITH_AS(p.check(), doctest::Contains("loess_span"), InputError);
+}

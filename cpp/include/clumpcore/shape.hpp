@@ -17,7 +17,7 @@ struct RoundnessParams {
   double std_diameter = 256.0;  // equal-area diameter of the standardised outline
   double spacing = 1.0;         // arc-length spacing of the resampled outline
   double loess_span = 0.025;    // LOESS window, fraction of the outline's points
-  double min_window_px = 10.0;   // ... but at least this many pixels of the input outline
+  double min_window_px = 12.0;  // ... but at least this many pixels of the input outline
   double max_dev = 0.3;         // discretisation tolerance (max deviation from a chord)
   double max_dev_px = 0.5;     // ... and at least this many input pixels
   double inside_factor = 0.98;  // a corner circle shrunk by this factor must lie inside

@@ -1,0 +1,150 @@
+"""Command line: ``clumpcore measure | demo``. User errors print one line, never a traceback."""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+__all__ = ["main"]
+
+
+def _write_csv_atomic(path: str, rows: list) -> None:
+    """Write rows (dicts) to CSV through a temporary file renamed into place."""
+    if not rows:
+        raise ValueError("no grain was measured; nothing to write")
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    keys = list(rows[0].keys())
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".csv")
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=keys)
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
+                            for k, v in r.items()})
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _params_from_args(a):
+    from .shape import params
+
+    kw = {}
+    for name in ("loess_span", "max_dev", "max_dev_px", "inside_factor", "min_window_px"):
+        v = getattr(a, name, None)
+        if v is not None:
+            kw[name] = v
+    return params(**kw)
+
+
+def _add_param_args(p):
+    g = p.add_argument_group("roundness parameters (defaults in clumpcore.params())")
+    g.add_argument("--loess-span", dest="loess_span", type=float)
+    g.add_argument("--min-window-px", dest="min_window_px", type=float)
+    g.add_argument("--max-dev", dest="max_dev", type=float)
+    g.add_argument("--max-dev-px", dest="max_dev_px", type=float)
+    g.add_argument("--inside-factor", dest="inside_factor", type=float)
+
+
+def cmd_measure(a) -> int:
+    from .image import read_grains
+    from .plots import plot_distribution, plot_measurement
+    from .shape import measure_many
+
+    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area)
+    for src, lab, why in gs.skipped:
+        print(f"skipped {os.path.basename(src)}#{lab}: {why}", file=sys.stderr)
+    if not gs.grains:
+        raise ValueError("no measurable grain in the input (see the skipped lines above)")
+    ms, errors = measure_many(gs.grains, _params_from_args(a), threads=a.threads)
+    for i, src, lab, msg in errors:
+        print(f"failed {os.path.basename(src)}#{lab}: {msg}", file=sys.stderr)
+    good = [m for m in ms if m is not None]
+    rows = [m.row() for m in good]
+    if a.csv:
+        _write_csv_atomic(a.csv, rows)
+    if a.plot:
+        from tqdm.auto import tqdm
+
+        os.makedirs(a.plot, exist_ok=True)
+        for g, m in tqdm(list(zip(gs.grains, ms)), desc="plot", unit="grain",
+                         disable=not sys.stderr.isatty()):
+            if m is None:
+                continue
+            name = f"{os.path.splitext(os.path.basename(g.source))[0]}_{g.label:04d}.png"
+            plot_measurement(m, g.outline, os.path.join(a.plot, name))
+        plot_distribution(good, os.path.join(a.plot, "distribution.png"))
+    R = np.array([m.R for m in good])
+    S = np.array([m.S for m in good])
+    summary = {"grains": len(good), "skipped": len(gs.skipped), "failed": len(errors),
+               "R_mean": float(np.nanmean(R)), "R_std": float(np.nanstd(R)),
+               "R_undefined": int(np.isnan(R).sum()),
+               "S_mean": float(S.mean()), "S_std": float(S.std())}
+    print(json.dumps(summary))
+    return 0
+
+
+def cmd_demo(a) -> int:
+    """Measure the built-in analytic example grains and compare with their exact values."""
+    from .image import grains_from_mask
+    from .plots import plot_measurement
+    from .shape import measure
+    from .synthetic import example_grains, rasterize
+
+    os.makedirs(a.out, exist_ok=True)
+    rows = []
+    for i, (shape, dpx) in enumerate(example_grains()):
+        img = rasterize(shape, dpx)
+        g = grains_from_mask(img > 0, source=f"example:{shape.name}").grains[0]
+        g.label = i
+        m = measure(g)
+        plot_measurement(m, g.outline, os.path.join(a.out, f"example_{i:02d}.png"),
+                         title=f"{shape.name}: R={m.R:.3f} (exact {shape.R:.3f}), S={m.S:.3f}")
+        row = m.row()
+        row.update(shape=shape.name, diameter_px=dpx, R_exact=shape.R)
+        rows.append(row)
+        print(f"{shape.name:26s} d={dpx:4d}px  R={m.R:.3f} exact={shape.R:.3f}  S={m.S:.3f}  "
+              f"corners={m.n_corners}")
+    _write_csv_atomic(os.path.join(a.out, "examples.csv"), rows)
+    print(f"wrote {len(rows)} rows to {os.path.join(a.out, 'examples.csv')} and pictures to {a.out}/")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="clumpcore", description="soil grain images to DEM clumps")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    m = sub.add_parser("measure", help="measure d, S and R of grains in images/GeoJSON/folders")
+    m.add_argument("paths", nargs="+")
+    m.add_argument("--csv", help="write the table here (atomically)")
+    m.add_argument("--plot", metavar="DIR", help="write one picture per grain into DIR")
+    m.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    m.add_argument("--min-area", dest="min_area", type=float, default=100.0, help="pixels")
+    m.add_argument("--threads", type=int, default=0, help="0: all cores")
+    _add_param_args(m)
+    m.set_defaults(func=cmd_measure)
+    d = sub.add_parser("demo", help="measure the built-in example grains (main job, defaults)")
+    d.add_argument("--out", default="out/demo")
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv=None) -> int:
+    a = build_parser().parse_args(argv)
+    try:
+        return a.func(a)
+    except (ValueError, FileNotFoundError, RuntimeError) as e:
+        print(f"clumpcore {a.cmd}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,230 @@
+"""Grain sources: binary/grey/colour images, label masks, GeoJSON polygons and folders.
+
+Every grain becomes a :class:`Grain`: an outline polygon in pixel coordinates (x = column,
+y = row, so y points down as in the image) with its provenance. Grains that cannot be measured
+honestly (touching the image border, with holes, too small) are not returned; each one is
+listed in ``GrainSet.skipped`` with the reason.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+import numpy as np
+
+from . import _core
+
+__all__ = ["Grain", "GrainSet", "read_grains", "grains_from_mask", "IMAGE_SUFFIXES"]
+
+IMAGE_SUFFIXES = {".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg"}
+
+
+@dataclass
+class Grain:
+    """One grain outline with where it came from."""
+
+    outline: np.ndarray                 # (n, 2) float64, pixel coordinates
+    source: str = ""                    # file the grain came from ("" when built in memory)
+    label: int = 0                      # component label / feature index inside the source
+    bbox: tuple = (0, 0, 0, 0)          # (x0, y0, width, height) in pixels
+    area_px: float = 0.0                # pixel count (images) or polygon area (GeoJSON)
+
+    @property
+    def key(self) -> str:
+        return f"{os.path.basename(self.source)}#{self.label}"
+
+
+@dataclass
+class GrainSet:
+    """Grains read from a source plus the ones that were rejected, with reasons."""
+
+    grains: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)   # (source, label, reason)
+
+    def __iter__(self):
+        return iter(self.grains)
+
+    def __len__(self):
+        return len(self.grains)
+
+    def __getitem__(self, i):
+        return self.grains[i]
+
+    def extend(self, other: "GrainSet"):
+        self.grains.extend(other.grains)
+        self.skipped.extend(other.skipped)
+
+
+def _to_gray(img: np.ndarray, path: str) -> np.ndarray:
+    """Any image array -> 2-D array (colour converted to luminance, alpha dropped)."""
+    if img.ndim == 3:
+        if img.shape[2] == 4:
+            img = img[:, :, :3]
+        if img.shape[2] == 3:
+            w = np.array([0.114, 0.587, 0.299])            # OpenCV order is BGR
+            img = img.astype(np.float64) @ w
+        elif img.shape[2] == 1:
+            img = img[:, :, 0]
+        else:
+            raise ValueError(f"{path}: unsupported image with {img.shape[2]} channels")
+    if img.ndim != 2:
+        raise ValueError(f"{path}: expected a 2-D image, got shape {img.shape}")
+    return img
+
+
+def _binarize(gray: np.ndarray, path: str) -> np.ndarray:
+    """Foreground mask of a single-grain image of either polarity. Two-valued images are split
+    between their values; others are thresholded with Otsu's method. The foreground is the
+    class that covers less of the image border (the grain must not touch it)."""
+    import cv2
+
+    if not np.isfinite(gray).all():
+        raise ValueError(f"{path}: image contains NaN or infinite values")
+    vals = np.unique(gray)
+    if vals.size < 2:
+        raise ValueError(f"{path}: image is uniform (every pixel = {vals[0]}); no grain to find")
+    if vals.size == 2:
+        fg = gray == vals[1]
+    else:
+        g = gray.astype(np.float64)
+        g = (g - g.min()) / (g.max() - g.min()) * 255.0
+        t, _ = cv2.threshold(np.round(g).astype(np.uint8), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+        fg = g > t
+    border = np.concatenate([fg[0], fg[-1], fg[:, 0], fg[:, -1]])
+    if border.mean() > 0.5:
+        fg = ~fg
+    return fg
+
+
+def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
+                     connectivity: int = 8, tolerance: float = 0.0) -> GrainSet:
+    """Split a boolean foreground mask into grains (connected components).
+
+    Components touching the border, with holes, or smaller than ``min_area`` pixels are
+    skipped with a reason. ``tolerance`` > 0 simplifies outlines to within that many pixels.
+    """
+    import cv2
+
+    fg = np.ascontiguousarray(fg, dtype=np.uint8)
+    if fg.ndim != 2 or fg.size == 0:
+        raise ValueError(f"{source or 'mask'}: mask must be a non-empty 2-D array")
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=connectivity)
+    out = GrainSet()
+    h, w = fg.shape
+    for k in range(1, n):
+        x0, y0, bw, bh, area = (int(v) for v in stats[k])
+        if x0 == 0 or y0 == 0 or x0 + bw == w or y0 + bh == h:
+            out.skipped.append((source, k, "touches the image border (grain is cut)"))
+            continue
+        if area < min_area:
+            out.skipped.append((source, k, f"too small: {area} px < min_area {min_area:g} px"))
+            continue
+        crop = np.ascontiguousarray(lab[y0:y0 + bh, x0:x0 + bw] == k, dtype=np.uint8)
+        if _core.count_loops(crop) > 1:
+            out.skipped.append((source, k, "has a hole (more than one boundary loop)"))
+            continue
+        poly = _core.trace_outline(crop, tolerance) + np.array([x0, y0], float)
+        out.grains.append(Grain(poly, source, k, (x0, y0, bw, bh), float(area)))
+    return out
+
+
+def _read_image(path: str, kind: str, min_area: float, tolerance: float) -> GrainSet:
+    import cv2
+
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise ValueError(f"{path}: not a readable image")
+    if img.size == 0:
+        raise ValueError(f"{path}: image is empty")
+    gray = _to_gray(img, path)
+    vals = np.unique(gray)
+    if kind == "auto":
+        if set(vals.tolist()) <= {0, 1, 2} and 2 in vals and 1 in vals:
+            kind = "mask012"
+        else:
+            kind = "image"
+    if kind == "mask012":
+        # segmentation masks: 0 background, 1 grain, 2 boundary line between touching grains
+        return grains_from_mask(gray == 1, path, min_area, connectivity=4, tolerance=tolerance)
+    if kind == "labels":
+        out = GrainSet()
+        for v in vals[vals != 0]:
+            part = grains_from_mask(gray == v, path, min_area, tolerance=tolerance)
+            for g in part.grains:
+                g.label = int(v)
+            out.grains.extend(part.grains[:1])
+            out.skipped.extend((s, int(v), r) for s, _, r in part.skipped)
+            if len(part.grains) > 1:
+                out.skipped.append((path, int(v), f"label split into {len(part.grains)} pieces; largest kept"))
+        return out
+    if kind in ("image", "binary"):
+        fg = _binarize(gray, path)
+        if fg.all() or not fg.any():
+            raise ValueError(f"{path}: no foreground/background split (all pixels one class)")
+        return grains_from_mask(fg, path, min_area, tolerance=tolerance)
+    raise ValueError(f"unknown kind {kind!r}: use auto, image, binary, mask012 or labels")
+
+
+def _read_geojson(path: str, min_area: float) -> GrainSet:
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON ({e})") from None
+    feats = doc.get("features", [doc]) if isinstance(doc, dict) else []
+    out = GrainSet()
+    for i, ft in enumerate(feats):
+        geom = ft.get("geometry", ft) if isinstance(ft, dict) else None
+        if not geom or geom.get("type") != "Polygon":
+            out.skipped.append((path, i, f"geometry is {geom.get('type') if geom else None}, not Polygon"))
+            continue
+        rings = geom.get("coordinates", [])
+        if len(rings) > 1:
+            out.skipped.append((path, i, "has a hole (polygon with inner rings)"))
+            continue
+        ring = np.asarray(rings[0], float)
+        if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
+            ring = ring[:-1]
+        if ring.ndim != 2 or ring.shape[0] < 3:
+            out.skipped.append((path, i, "ring has fewer than 3 points"))
+            continue
+        x, y = ring[:, 0], ring[:, 1]
+        area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        if area < min_area:
+            out.skipped.append((path, i, f"too small: {area:.0f} px < min_area {min_area:g} px"))
+            continue
+        x0, y0 = x.min(), y.min()
+        out.grains.append(Grain(ring, path, i, (x0, y0, x.max() - x0, y.max() - y0), float(area)))
+    return out
+
+
+def read_grains(paths, kind: str = "auto", min_area: float = 100,
+                tolerance: float = 0.0) -> GrainSet:
+    """Read grains from files or folders.
+
+    ``paths``: a path or an iterable of paths (images, ``.geojson``/``.json``, folders of
+    these, read in sorted order). ``kind`` for images: ``auto`` (0/1/2 segmentation masks are
+    recognised, anything else is a single- or multi-grain image of either polarity, binary or
+    thresholded with Otsu), ``image``, ``mask012`` or ``labels`` (each nonzero value is one
+    grain). Grains under ``min_area`` pixels, touching the border or with holes are skipped
+    with a reason (see ``GrainSet.skipped``).
+    """
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
+    out = GrainSet()
+    for p in paths:
+        p = Path(p)
+        if p.is_dir():
+            files = sorted(q for q in p.iterdir()
+                           if q.suffix.lower() in IMAGE_SUFFIXES | {".geojson", ".json"})
+            if not files:
+                raise ValueError(f"{p}: folder has no image or GeoJSON files")
+            out.extend(read_grains(files, kind, min_area, tolerance))
+        elif not p.exists():
+            raise FileNotFoundError(f"{p}: no such file or folder")
+        elif p.suffix.lower() in (".geojson", ".json"):
+            out.extend(_read_geojson(str(p), min_area))
+        else:
+            out.extend(_read_image(str(p), kind, min_area, tolerance))
+    return out

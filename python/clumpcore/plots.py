@@ -1,0 +1,68 @@
+"""Pictures (matplotlib, Agg backend): measured grains with their corner and inscribed circles."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["plot_measurement", "plot_distribution"]
+
+
+def _figure(figsize=(4.5, 4.5)):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt, plt.figure(figsize=figsize)
+
+
+def plot_measurement(m, outline: np.ndarray, path, title: str | None = None) -> None:
+    """Outline, smoothed outline, corner circles, maximum inscribed circle and the min-area
+    rectangle of one measured grain (like Fig. 1 of Zheng & Hryciw-style reports)."""
+    plt, fig = _figure()
+    ax = fig.add_subplot(111)
+    o = np.vstack([outline, outline[:1]])
+    ax.plot(o[:, 0], o[:, 1], color="0.55", lw=0.8, label="outline")
+    s = np.vstack([m.smoothed, m.smoothed[:1]])
+    ax.plot(s[:, 0], s[:, 1], color="k", lw=1.0, label="smoothed")
+    t = np.linspace(0, 2 * np.pi, 200)
+    for i, (x, y, r) in enumerate(m.corners):
+        ax.plot(x + r * np.cos(t), y + r * np.sin(t), color="tab:red", lw=0.9,
+                label="corner circles" if i == 0 else None)
+    x, y, r = m.mic
+    ax.plot(x + r * np.cos(t), y + r * np.sin(t), color="tab:blue", lw=1.2, label="inscribed circle")
+    c, sn = np.cos(m.box_angle), np.sin(m.box_angle)
+    e1, e2 = np.array([c, sn]), np.array([-sn, c])
+    bx, by = m.box_center
+    pts = [np.array([bx, by]) + a * m.length / 2 * e1 + b * m.width / 2 * e2
+           for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1), (1, 1))]
+    pts = np.array(pts)
+    ax.plot(pts[:, 0], pts[:, 1], color="tab:green", lw=0.8, ls="--", label="min-area box")
+    ax.set_aspect("equal")
+    ax.invert_yaxis()  # image coordinates: y down
+    ax.set_title(title or f"R = {m.R:.2f}  S = {m.S:.2f}  d = {m.d:.0f} px  corners = {m.n_corners}",
+                 fontsize=9)
+    ax.legend(fontsize=6, loc="best")
+    ax.set_xticks([]), ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_distribution(ms, path, title: str = "") -> None:
+    """Histograms of R and S and the R-S scatter of a set of measurements."""
+    plt, fig = _figure((9, 3))
+    R = np.array([m.R for m in ms], float)
+    S = np.array([m.S for m in ms], float)
+    ok = np.isfinite(R)
+    axs = fig.subplots(1, 3)
+    axs[0].hist(R[ok], bins=np.linspace(0, 1, 21), color="tab:red")
+    axs[0].set_xlabel("roundness R")
+    axs[1].hist(S, bins=np.linspace(0, 1, 21), color="tab:blue")
+    axs[1].set_xlabel("sphericity S")
+    axs[2].scatter(R[ok], S[ok], s=6)
+    axs[2].set_xlim(0, 1), axs[2].set_ylim(0, 1)
+    axs[2].set_xlabel("R"), axs[2].set_ylabel("S")
+    fig.suptitle(title or f"{ok.sum()} grains", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

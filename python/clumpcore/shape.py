@@ -1,0 +1,165 @@
+"""Grain measurement: size, sphericity and Wadell roundness (Zheng & Hryciw's method).
+
+The work is done in C++ (``clumpcore._core``); this module checks arguments, wraps results in
+a :class:`Measurement` and runs batches on all cores with a progress bar.
+
+Resolution independence: the outline is scaled to a standard equal-area diameter
+(``std_diameter`` = 256 units) and resampled at unit spacing before smoothing, so smoothing
+spans and tolerances mean the same fraction of the grain at any image resolution. Two lower
+bounds are kept in input pixels, because pixel noise does not scale with the grain: the LOESS
+window is at least ``min_window_px`` pixels and the discretisation tolerance at least
+``max_dev_px`` pixels.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from . import _core
+from .image import Grain
+
+__all__ = ["Measurement", "RoundnessParams", "measure", "measure_many", "params"]
+
+RoundnessParams = _core.RoundnessParams
+
+_PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_dev", "max_dev_px",
+                "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
+                "min_corner_points")
+
+
+def params(**kw) -> RoundnessParams:
+    """RoundnessParams with the defaults, overridden by keyword; unknown names are an error."""
+    p = RoundnessParams()
+    for k, v in kw.items():
+        if k not in _PARAM_NAMES:
+            raise ValueError(f"unknown roundness parameter {k!r}; known: {', '.join(_PARAM_NAMES)}")
+        setattr(p, k, v)
+    p.check()
+    return p
+
+
+def params_dict(p: RoundnessParams) -> dict:
+    return {k: getattr(p, k) for k in _PARAM_NAMES}
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """Shape of one grain. Lengths in the outline's units (pixels for images)."""
+
+    d: float                     # equal-area diameter 2*sqrt(A/pi)
+    area: float
+    perimeter: float             # of the outline as given
+    centroid: tuple
+    length: float                # d1: long side of the minimum-area bounding rectangle
+    width: float                 # d2: short side
+    box_angle: float             # direction of the long side (rad)
+    box_center: tuple            # centre of the minimum-area rectangle
+    S: float                     # Krumbein-Sloss sphericity d2/d1 (default)
+    S_area: float                # A / area of the minimum enclosing circle
+    S_diameter: float            # d / diameter of the minimum enclosing circle
+    S_circle_ratio: float        # inscribed / circumscribed diameter
+    S_perimeter: float           # perimeter of the equal-area circle / smoothed perimeter
+    S_ellipse: float             # minor / major axis of the moment-equivalent ellipse
+    R: float                     # Wadell roundness; NaN when no corner could be fitted
+    r_ins: float                 # maximum inscribed circle radius
+    mic: tuple                   # (x, y, r) maximum inscribed circle
+    mec: tuple                   # (x, y, r) minimum enclosing circle
+    corners: np.ndarray = field(repr=False)      # (k, 3) corner circles x, y, r
+    smoothed: np.ndarray = field(repr=False)     # smoothed outline
+    key_points: np.ndarray = field(repr=False)   # discretisation vertices (indices)
+    source: str = ""
+    label: int = 0
+
+    @property
+    def n_corners(self) -> int:
+        return int(len(self.corners))
+
+    @property
+    def RL(self):
+        """Library roundness index round(100 R); None when R is undefined."""
+        return None if math.isnan(self.R) else int(round(100 * self.R))
+
+    @property
+    def SL(self) -> int:
+        return int(round(100 * self.S))
+
+    def row(self) -> dict:
+        """Flat dict for tables (CSV)."""
+        out = {"source": self.source, "label": self.label}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, (float, int)) and f.name not in ("label",):
+                out[f.name] = v
+        out.update(RL=self.RL, SL=self.SL, n_corners=self.n_corners,
+                   cx=self.centroid[0], cy=self.centroid[1])
+        return out
+
+
+def _from_dict(d: dict, source: str = "", label: int = 0) -> Measurement:
+    cx, cy, length, width, ang = d["box"]
+    return Measurement(
+        d=d["d"], area=d["area"], perimeter=d["perimeter"], centroid=tuple(d["centroid"]),
+        length=length, width=width, box_angle=ang, box_center=(cx, cy), S=d["S"], S_area=d["S_area"],
+        S_diameter=d["S_diameter"], S_circle_ratio=d["S_circle_ratio"],
+        S_perimeter=d["S_perimeter"], S_ellipse=d["S_ellipse"], R=d["R"], r_ins=d["mic"][2],
+        mic=tuple(d["mic"]), mec=tuple(d["mec"]), corners=d["corners"], smoothed=d["smoothed"],
+        key_points=d["key_points"], source=source, label=label)
+
+
+def _outline_of(g) -> tuple:
+    if isinstance(g, Grain):
+        return g.outline, g.source, g.label
+    a = np.asarray(g, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"outline must be an (n, 2) array of x, y; got shape {a.shape}")
+    return a, "", 0
+
+
+def measure(grain, p: RoundnessParams | None = None, **kw) -> Measurement:
+    """Measure one grain (a :class:`Grain` or an (n, 2) outline). Keyword arguments override
+    roundness parameters (see :func:`params`)."""
+    if p is None:
+        p = params(**kw)
+    elif kw:
+        raise ValueError("give either a RoundnessParams or keyword parameters, not both")
+    outline, src, lab = _outline_of(grain)
+    return _from_dict(_core.measure(outline, p), src, lab)
+
+
+def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
+                 progress: bool | None = None, chunk: int = 256, **kw):
+    """Measure many grains in C++ on ``threads`` threads (0: all cores).
+
+    Returns ``(measurements, errors)``: ``measurements[i]`` is a Measurement or None, and
+    ``errors`` lists ``(index, source, label, message)`` for the grains that failed. Results do
+    not depend on the thread count or chunk size.
+    """
+    from tqdm.auto import tqdm
+
+    if p is None:
+        p = params(**kw)
+    items = [_outline_of(g) for g in grains]
+    out, errors = [None] * len(items), []
+    bar = tqdm(total=len(items), desc="measure", unit="grain",
+               disable=(progress is False) or (progress is None and not _isatty()))
+    for c0 in range(0, len(items), chunk):
+        part = items[c0:c0 + chunk]
+        res = _core.measure_batch([o for o, _, _ in part], p, threads)
+        for k, r in enumerate(res):
+            i = c0 + k
+            _, src, lab = items[i]
+            if isinstance(r, str):
+                errors.append((i, src, lab, r))
+            else:
+                out[i] = _from_dict(r, src, lab)
+        bar.update(len(part))
+    bar.close()
+    return out, errors
+
+
+def _isatty() -> bool:
+    import sys
+
+    return hasattr(sys.stderr, "isatty") and sys.stderr.isatty()

@@ -1,0 +1,33 @@
+import csv
+
+import numpy as np
+import cv2
+
+from clumpcore import cli, synthetic as sy
+
+
+def test_measure_writes_csv_and_plots(tmp_path, capsys):
+    img = sy.rasterize(sy.rounded_polygon(4, 1, 0.3), 150, margin=8) * 255
+    cv2.imwrite(str(tmp_path / "g.png"), img)
+    rc = cli.main(["measure", str(tmp_path / "g.png"), "--csv", str(tmp_path / "o.csv"),
+                   "--plot", str(tmp_path / "plots")])
+    assert rc == 0
+    with open(tmp_path / "o.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 1 and abs(float(rows[0]["R"]) - 0.3 / 1.3) < 0.03
+    assert (tmp_path / "plots" / "g_0001.png").stat().st_size > 1000
+
+
+def test_user_error_is_one_line(tmp_path, capsys):
+    rc = cli.main(["measure", str(tmp_path / "none.png")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "error" in err and "Traceback" not in err
+
+
+def test_demo(tmp_path):
+    assert cli.main(["demo", "--out", str(tmp_path)]) == 0
+    with open(tmp_path / "examples.csv") as f:
+        rows = list(csv.DictReader(f))
+    errs = [abs(float(r["R"]) - float(r["R_exact"])) for r in rows if r["R_exact"] != "nan"]
+    assert len(rows) == 8 and max(errs) < 0.03
+    assert np.all([(tmp_path / f"example_{i:02d}.png").exists() for i in range(8)])
