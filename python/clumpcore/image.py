@@ -97,12 +97,24 @@ def _binarize(gray: np.ndarray, path: str) -> np.ndarray:
     return fg
 
 
+def _holes(crop: np.ndarray) -> np.ndarray:
+    """Background pixels of a component crop that the outside cannot reach (4-connected)."""
+    import cv2
+
+    pad = np.pad(crop, 1).astype(np.uint8)
+    mask = np.zeros((pad.shape[0] + 2, pad.shape[1] + 2), np.uint8)
+    filled = pad.copy()
+    cv2.floodFill(filled, mask, (0, 0), 1, flags=4)
+    return (filled == 0)[1:-1, 1:-1]
+
+
 def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
-                     connectivity: int = 8, tolerance: float = 0.0) -> GrainSet:
+                     connectivity: int = 8, tolerance: float = 0.0,
+                     max_hole_px: float = 4) -> GrainSet:
     """Split a boolean foreground mask into grains (connected components).
 
-    Components touching the border, with holes, or smaller than ``min_area`` pixels are
-    skipped with a reason. ``tolerance`` > 0 simplifies outlines to within that many pixels.
+    Components touching the border, with holes larger than ``max_hole_px`` pixels (smaller
+    pin-holes are filled), or smaller than ``min_area`` pixels are skipped with a reason. ``tolerance`` > 0 simplifies outlines to within that many pixels.
     """
     import cv2
 
@@ -122,8 +134,12 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
             continue
         crop = np.ascontiguousarray(lab[y0:y0 + bh, x0:x0 + bw] == k, dtype=np.uint8)
         if _core.count_loops(crop) > 1:
-            out.skipped.append((source, k, "has a hole (more than one boundary loop)"))
-            continue
+            holes = _holes(crop)
+            if holes.sum() > max_hole_px:
+                out.skipped.append((source, k, f"has a hole of {int(holes.sum())} px "
+                                    f"(> max_hole_px {max_hole_px:g})"))
+                continue
+            crop[holes] = 1  # pin-holes from thresholding or rotation are filled
         poly = _core.trace_outline(crop, tolerance) + np.array([x0, y0], float)
         out.grains.append(Grain(poly, source, k, (x0, y0, bw, bh), float(area)))
     return out
