@@ -1,0 +1,101 @@
+"""Benchmark: measurement time per grain at 64, 256 and 1024 px, one thread and all cores,
+plus accuracy against exact answers; optionally partimorph (peer) on the same grains.
+
+    .venv/bin/python bench/bench_measure.py [--peer /path/to/python3.12-with-partimorph]
+
+Prints one JSON object. Timings are medians of repeated runs (machines are noisy)."""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import clumpcore as cc
+from clumpcore import synthetic as sy
+
+SHAPES = [sy.disc(), sy.rounded_polygon(4, 1, 0.3, 0.3), sy.rounded_polygon(3, 1, 0.25, 0.2),
+          sy.rounded_rectangle(1, 0.5, 0.25, 0.4), sy.rounded_polygon(6, 1, 0.15, 0.1),
+          sy.ellipse(1, 0.6)]
+
+
+def grains_at(dpx):
+    return [cc.grains_from_mask(sy.rasterize(s, dpx) > 0).grains[0] for s in SHAPES]
+
+
+def time_batch(grains, threads, reps):
+    ts = []
+    for _ in range(reps):
+        t = time.perf_counter()
+        cc.measure_many(grains, threads=threads, progress=False)
+        ts.append((time.perf_counter() - t) / len(grains))
+    return statistics.median(ts)
+
+
+PEER = r'''
+import json, sys, time, cv2
+import partimorph
+out = []
+for p in json.loads(sys.argv[1]):
+    mask = cv2.imread(p, cv2.IMREAD_GRAYSCALE) > 0
+    partimorph.analyze_mask(mask)                      # warm-up (imports, caches)
+    ts = []
+    for _ in range(3):
+        t = time.perf_counter()
+        r = partimorph.analyze_mask(mask)
+        ts.append(time.perf_counter() - t)
+    ts.sort()
+    out.append({"t": ts[1], "R": r["roundness"]["val"], "S_aspect": r["aspect_ratio"]["val"]})
+print(json.dumps(out))
+'''
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--peer", help="python with partimorph installed")
+    ap.add_argument("--reps", type=int, default=5)
+    a = ap.parse_args()
+    res = {"machine_cores": os.cpu_count(), "sizes": {}}
+    for dpx in (64, 256, 1024):
+        gs = grains_at(dpx) * (8 if dpx <= 256 else 2)
+        t1 = time_batch(gs, 1, a.reps)
+        tn = time_batch(gs, 0, a.reps)
+        ms, _ = cc.measure_many(gs[:len(SHAPES)], progress=False)
+        errs = [abs(m.R - s.R) for m, s in zip(ms, SHAPES) if np.isfinite(s.R) and np.isfinite(m.R)]
+        res["sizes"][dpx] = {"ms_per_grain_1thread": 1e3 * t1, "ms_per_grain_all_cores": 1e3 * tn,
+                             "speedup_all_cores": t1 / tn, "R_abs_err_median": float(np.median(errs)),
+                             "R_abs_err_max": float(np.max(errs))}
+    if a.peer:
+        with tempfile.TemporaryDirectory() as d:
+            import cv2
+            paths = []
+            for i, s in enumerate(SHAPES):
+                p = os.path.join(d, f"g{i}.png")
+                cv2.imwrite(p, sy.rasterize(s, 256) * 255)
+                paths.append(p)
+            r = subprocess.run([a.peer, "-c", PEER, json.dumps(paths)], capture_output=True, text=True)
+            if r.returncode != 0:
+                res["peer"] = {"error": r.stderr[-500:]}
+            else:
+                peer = json.loads(r.stdout)
+                ours, _ = cc.measure_many([cc.grains_from_mask(cv2.imread(p, 0) > 0).grains[0]
+                                           for p in paths], progress=False)
+                rows = [{"shape": s.name, "R_exact": s.R, "R_clumpcore": m.R, "R_partimorph": x["R"],
+                         "S_exact": s.S, "S_clumpcore": m.S, "S_partimorph_aspect": x["S_aspect"]}
+                        for s, m, x in zip(SHAPES, ours, peer)]
+                ok = [r for r in rows if np.isfinite(r["R_exact"])]
+                res["peer"] = {"tool": "partimorph", "grains_256px": rows,
+                               "R_abs_err_median_clumpcore": float(np.median([abs(r["R_clumpcore"] - r["R_exact"]) for r in ok])),
+                               "R_abs_err_median_partimorph": float(np.median([abs(r["R_partimorph"] - r["R_exact"]) for r in ok])),
+                               "ms_per_grain_median": 1e3 * statistics.median(x["t"] for x in peer)}
+                res["peer"]["speed_ratio_clumpcore_vs_peer_256px"] = (
+                    res["peer"]["ms_per_grain_median"] / res["sizes"][256]["ms_per_grain_1thread"])
+    print(json.dumps(res, indent=1))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
