@@ -306,15 +306,11 @@ Polygon merge_collinear(const Polygon& p) {
   return out.size() >= 3 ? out : p;
 }
 
-namespace {
-
-double line_dev(const Vec2& a, const Vec2& b, const Vec2& p) {
+double dist_point_line(const Vec2& p, const Vec2& a, const Vec2& b) {
   const Vec2 ab = b - a;
   const double l = ab.norm();
   return l > 0 ? std::abs(cross(ab, p - a)) / l : (p - a).norm();
 }
-
-}  // namespace
 
 std::vector<int> douglas_peucker_closed(const Polygon& pts, double tol) {
   const int n = static_cast<int>(pts.size());
@@ -336,7 +332,7 @@ std::vector<int> douglas_peucker_closed(const Polygon& pts, double tol) {
     int worst = -1;
     double wd = tol;
     for (int i = a + 1; i < b; ++i) {
-      const double d = line_dev(pa, pb, pts[i % n]);
+      const double d = dist_point_line(pts[i % n], pa, pb);
       if (d > wd) wd = d, worst = i;
     }
     if (worst < 0) continue;

@@ -108,12 +108,6 @@ Circle fit_circle(const Polygon& pts) {
 
 namespace {
 
-double line_dev(const Vec2& a, const Vec2& b, const Vec2& p) {
-  const Vec2 ab = b - a;
-  const double l = ab.norm();
-  return l > 0 ? std::abs(cross(ab, p - a)) / l : (p - a).norm();
-}
-
 struct Run {
   int k0, k1;  // key-vertex positions (k1 may exceed the key count: cyclic)
 };
@@ -267,7 +261,7 @@ class CornerFinder {
       if (std::abs((q - c.c).norm() - c.r) > tol) return false;
     // ...and not all within the noise band of a straight line: that is a flat, not a corner
     double sag = 0;
-    for (const Vec2& q : pts) sag = std::max(sag, line_dev(pts.front(), pts.back(), q));
+    for (const Vec2& q : pts) sag = std::max(sag, dist_point_line(q, pts.front(), pts.back()));
     if (sag <= tol_) return false;
     // the fitted arc must turn the way the outline does (centre on the inner side)
     const Vec2 mid = s_[((a + b) / 2) % n_];

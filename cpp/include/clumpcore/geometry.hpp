@@ -71,6 +71,9 @@ bool point_in_polygon(const Polygon& p, const Vec2& q);
 
 double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b);
 
+/// Distance from p to the line through a and b (to a when a == b).
+double dist_point_line(const Vec2& p, const Vec2& a, const Vec2& b);
+
 /// Distance from q to the polygon boundary (brute force over edges).
 double dist_to_boundary(const Polygon& p, const Vec2& q);
 
