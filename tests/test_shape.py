@@ -165,10 +165,9 @@ def test_fuzz_outline_entry_point(pts):
 @given(st.integers(0, 10_000))
 def test_fuzz_random_star_polygons_measure(seed):
     rng = np.random.default_rng(seed)
-    n = int(rng.integers(3, 200))
-    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
-    if len(np.unique(ang)) < 3:
-        return
+    n = int(rng.integers(4, 200))
+    # jittered equal angles: every angular gap < pi, so the polygon is star-shaped and simple
+    ang = (np.arange(n) + rng.uniform(0, 0.9, n)) * 2 * np.pi / n
     r = rng.uniform(0.2, 1.0, n) * 100
     m = cc.measure(np.stack([r * np.cos(ang), r * np.sin(ang)], 1))
     assert 0 < m.S <= 1 and (math.isnan(m.R) or 0 < m.R <= 1 + 1e-12)
