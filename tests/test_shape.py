@@ -201,3 +201,14 @@ def test_real_grains_all_measure(grains_dir):
         R = np.array([m.R for m in ms])
         assert np.isfinite(R).mean() > 0.95     # R undefined: no corner fitted
         assert 0.2 < np.nanmean(R) < 0.9
+
+
+def test_phase_averaging_keeps_exact_answers():
+    shp = sy.rounded_polygon(4, 1.0, 0.5)
+    img = sy.rasterize(shp, 240)
+    g = cc.grains_from_mask(img > 0).grains[0]
+    one, four = cc.measure(g), cc.measure(g, phases=4)
+    assert four.R == pytest.approx(shp.R, abs=0.03)
+    assert abs(four.R - one.R) < 0.02
+    with pytest.raises(ValueError, match="phases"):
+        cc.measure(g, phases=0)

@@ -57,6 +57,7 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("pixel_tolerance", &RoundnessParams::pixel_tolerance)
       .def_readwrite("flat_factor", &RoundnessParams::flat_factor)
       .def_readwrite("min_corner_points", &RoundnessParams::min_corner_points)
+      .def_readwrite("phases", &RoundnessParams::phases)
       .def("check", &RoundnessParams::check);
   m.def(
       "measure",

@@ -260,6 +260,48 @@ bool point_in_polygon(const Polygon& p, const Vec2& q) {
   return inside;
 }
 
+InsideTest::InsideTest(const Polygon& p) : p_(p) {
+  const int n = static_cast<int>(p.size());
+  double y1 = p[0].y();
+  y0_ = p[0].y();
+  for (const Vec2& v : p) y0_ = std::min(y0_, v.y()), y1 = std::max(y1, v.y());
+  nb_ = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(n))));
+  h_ = std::max((y1 - y0_) / nb_, 1e-300);
+  std::vector<int> count(nb_ + 1, 0);
+  auto band = [&](double y) { return std::clamp(static_cast<int>((y - y0_) / h_), 0, nb_ - 1); };
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      start_.assign(nb_ + 1, 0);
+      for (int b = 0; b < nb_; ++b) start_[b + 1] = start_[b] + count[b];
+      items_.assign(start_.back(), 0);
+      std::fill(count.begin(), count.end(), 0);
+    }
+    for (int i = 0, j = n - 1; i < n; j = i++) {
+      const int b0 = band(std::min(p[i].y(), p[j].y())), b1 = band(std::max(p[i].y(), p[j].y()));
+      for (int b = b0; b <= b1; ++b) {
+        if (pass == 1) items_[start_[b] + count[b]] = i;
+        ++count[b];
+      }
+    }
+  }
+}
+
+bool InsideTest::operator()(const Vec2& q) const {
+  if (q.y() < y0_ || q.y() > y0_ + nb_ * h_) return false;
+  const int n = static_cast<int>(p_.size());
+  const int b = std::clamp(static_cast<int>((q.y() - y0_) / h_), 0, nb_ - 1);
+  bool inside = false;
+  for (int k = start_[b]; k < start_[b + 1]; ++k) {
+    const int i = items_[k], j = (i + n - 1) % n;
+    const Vec2 &a = p_[i], &c = p_[j];
+    if ((a.y() > q.y()) != (c.y() > q.y())) {
+      const double x = a.x() + (q.y() - a.y()) * (c.x() - a.x()) / (c.y() - a.y());
+      if (q.x() < x) inside = !inside;
+    }
+  }
+  return inside;
+}
+
 double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b) {
   const Vec2 ab = b - a;
   const double l2 = ab.squaredNorm();

@@ -7,7 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <unordered_map>
 #include <numeric>
 
 namespace clumpcore {
@@ -95,8 +95,9 @@ void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges) {
   std::vector<SDG::Vertex_handle> vh(n);
   std::vector<char> used(n, edges.empty() ? 1 : 0);
   for (int e : edges) used[e] = used[(e + 1) % n] = 1;
+  SDG::Vertex_handle hint;  // polygon order is spatially coherent: locate from the last one
   for (int i = 0; i < n; ++i)
-    if (used[i]) vh[i] = sdg.insert(K::Point_2(poly[i].x(), poly[i].y()));
+    if (used[i]) hint = vh[i] = sdg.insert(K::Point_2(poly[i].x(), poly[i].y()), hint);
   if (edges.empty()) {
     for (int i = 0; i < n; ++i) sdg.insert(vh[i], vh[(i + 1) % n]);
   } else {
@@ -107,6 +108,7 @@ void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges) {
 // Voronoi vertices strictly inside the polygon, with their true clearance.
 template <class F>
 void interior_vertices(const SDG& sdg, const Polygon& poly, const BoundaryDistance& dist, F&& emit) {
+  const InsideTest inside(poly);
   double scale = 0;
   for (const Vec2& v : poly) scale = std::max(scale, v.cwiseAbs().maxCoeff());
   const double eps = 1e-12 * std::max(scale, 1.0);
@@ -115,7 +117,7 @@ void interior_vertices(const SDG& sdg, const Polygon& poly, const BoundaryDistan
     const Vec2 q(CGAL::to_double(pp.x()), CGAL::to_double(pp.y()));
     // degenerate faces (collinear runs of pixel edges) can put their dual far away
     if (!std::isfinite(q.x()) || !std::isfinite(q.y())) continue;
-    if (!point_in_polygon(poly, q)) continue;
+    if (!inside(q)) continue;
     const double r = dist(q);
     if (!(r > eps)) continue;
     emit(f, q, r);
@@ -129,9 +131,9 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
   build_sdg(sdg, poly, {});
   BoundaryDistance dist(poly);
   MedialAxis ma;
-  std::map<SDG::Face_handle, int> index;
+  std::unordered_map<const void*, int> index;  // face -> vertex number (for the edges)
   interior_vertices(sdg, poly, dist, [&](SDG::Face_handle f, const Vec2& q, double r) {
-    index[f] = static_cast<int>(ma.vertices.size());
+    if (with_edges) index[&*f] = static_cast<int>(ma.vertices.size());
     ma.vertices.push_back(q);
     ma.radius.push_back(r);
   });
@@ -145,7 +147,7 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
   if (with_edges) {
     for (auto e = sdg.finite_edges_begin(); e != sdg.finite_edges_end(); ++e) {
       const SDG::Face_handle f = e->first, g = f->neighbor(e->second);
-      const auto a = index.find(f), b = index.find(g);
+      const auto a = index.find(&*f), b = index.find(&*g);
       if (a == index.end() || b == index.end()) continue;
       // an edge between two sites that are an edge and its own end point touches the boundary
       const SDG::Vertex_handle s1 = f->vertex(SDG::ccw(e->second));

@@ -27,6 +27,7 @@ void RoundnessParams::check() const {
   if (!(fit_tolerance > 0) || !std::isfinite(fit_tolerance)) bad("fit_tolerance", fit_tolerance, "must be > 0");
   if (!(pixel_tolerance >= 0) || !std::isfinite(pixel_tolerance)) bad("pixel_tolerance", pixel_tolerance, "must be >= 0");
   if (!(max_dev_px >= 0) || !std::isfinite(max_dev_px)) bad("max_dev_px", max_dev_px, "must be >= 0");
+  if (phases < 1 || phases > 64) bad("phases", phases, "must be in [1, 64]");
   if (min_corner_points < 3) bad("min_corner_points", min_corner_points, "must be >= 3");
 }
 
@@ -116,7 +117,7 @@ class CornerFinder {
  public:
   CornerFinder(const Polygon& s, const std::vector<int>& keys, double r_ins,
                const RoundnessParams& prm, int min_points, double tol)
-      : tol_(tol), s_(s), keys_(keys), r_ins_(r_ins), prm_(prm), dist_(s), n_(static_cast<int>(s.size())),
+      : tol_(tol), s_(s), inside_(s), keys_(keys), r_ins_(r_ins), prm_(prm), dist_(s), n_(static_cast<int>(s.size())),
         min_points_(std::max(min_points, prm.min_corner_points)) {}
 
   std::vector<Corner> find() {
@@ -250,7 +251,7 @@ class CornerFinder {
     pts.reserve(b - a);
     for (int i = a; i < b; ++i) pts.push_back(s_[i % n_]);
     const Circle c = fit_circle(pts);
-    if (!std::isfinite(c.r) || !point_in_polygon(s_, c.c)) return false;
+    if (!std::isfinite(c.r) || !inside_(c.c)) return false;
     // a corner is sharper than the inscribed circle (up to the fit tolerance, for discs)
     if (c.r > (1 + prm_.fit_tolerance) * r_ins_) return false;
     // inside the grain, up to the factor and the digitisation tolerance
@@ -304,6 +305,7 @@ class CornerFinder {
   }
 
   const Polygon& s_;
+  InsideTest inside_;
   const std::vector<int>& keys_;
   double r_ins_;
   const RoundnessParams& prm_;
@@ -356,21 +358,57 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm) {
   const Polygon s = loess_closed(resample_uniform(q, n), prm.loess_span, min_win);
   // a corner narrower than half the smoothing window is an artefact of the smoothing
   const int window = std::max(static_cast<int>(std::lround(prm.loess_span * n)), min_win);
-  m.key_points = discretise_closed(s, std::max(prm.max_dev, prm.max_dev_px * m.scale));
   const double r_ins = m.mic.r * m.scale;
-  std::vector<Corner> corners =
-      CornerFinder(s, m.key_points, r_ins, prm, window / 2, prm.pixel_tolerance * m.scale).find();
-  if (corners.empty())  // corners sharper than the smoothing window: fit them anyway
-    corners = CornerFinder(s, m.key_points, r_ins, prm, 0, prm.pixel_tolerance * m.scale).find();
+  const double tol = std::max(prm.max_dev, prm.max_dev_px * m.scale);
+  // Douglas–Peucker depends on where it starts; averaging R over `phases` evenly spaced start
+  // points removes most of that arbitrariness (the corners shown are those of the phase whose
+  // R is nearest the mean)
+  struct Phase {
+    std::vector<int> keys;
+    std::vector<Corner> corners;
+    double R = NAN;
+  };
+  std::vector<Phase> ph(prm.phases);
+  const int n_s = static_cast<int>(s.size());
+  double sum_R = 0;
+  int n_R = 0;
+  for (int k = 0; k < prm.phases; ++k) {
+    const int off = static_cast<int>(static_cast<long>(k) * n_s / prm.phases);
+    Polygon sk(s.size());
+    for (int i = 0; i < n_s; ++i) sk[i] = s[(i + off) % n_s];
+    Phase& P = ph[k];
+    P.keys = discretise_closed(sk, tol);
+    P.corners = CornerFinder(sk, P.keys, r_ins, prm, window / 2, prm.pixel_tolerance * m.scale).find();
+    if (P.corners.empty())  // corners sharper than the smoothing window: fit them anyway
+      P.corners = CornerFinder(sk, P.keys, r_ins, prm, 0, prm.pixel_tolerance * m.scale).find();
+    double sum = 0;
+    for (Corner& c : P.corners) {
+      sum += c.circle.r;
+      c.first = (c.first + off) % n_s;  // back to indices of s
+      c.last = (c.last + off) % n_s;
+    }
+    for (int& i : P.keys) i = (i + off) % n_s;
+    std::sort(P.keys.begin(), P.keys.end());
+    if (!P.corners.empty()) {
+      P.R = sum / P.corners.size() / r_ins;
+      sum_R += P.R;
+      ++n_R;
+    }
+  }
+  m.R = n_R ? sum_R / n_R : NAN;
+  size_t pick = 0;
+  for (size_t k = 1; k < ph.size(); ++k)
+    if (std::isfinite(ph[k].R) && (!std::isfinite(ph[pick].R) ||
+                                   std::abs(ph[k].R - m.R) < std::abs(ph[pick].R - m.R)))
+      pick = k;
+  std::vector<Corner> corners = std::move(ph[pick].corners);
+  m.key_points = std::move(ph[pick].keys);
   std::sort(corners.begin(), corners.end(),
             [](const Corner& a, const Corner& b) { return a.first < b.first; });
-  double sum = 0;
   for (Corner& c : corners) {
-    sum += c.circle.r;
     c.circle.c = c.circle.c / m.scale + m.centroid;
     c.circle.r /= m.scale;
   }
-  m.R = corners.empty() ? NAN : sum / corners.size() / r_ins;
   m.corners = std::move(corners);
   m.smoothed.resize(s.size());
   for (size_t i = 0; i < s.size(); ++i) m.smoothed[i] = s[i] / m.scale + m.centroid;

@@ -30,6 +30,7 @@ class RoundnessParams:
     pixel_tolerance: float
     flat_factor: float
     min_corner_points: int
+    phases: int
     def __init__(self) -> None: ...
     def check(self) -> None: ...
 

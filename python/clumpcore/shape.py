@@ -26,7 +26,7 @@ RoundnessParams = _core.RoundnessParams
 
 _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_dev", "max_dev_px",
                 "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
-                "min_corner_points")
+                "min_corner_points", "phases")
 
 
 def params(**kw) -> RoundnessParams:
@@ -35,7 +35,14 @@ def params(**kw) -> RoundnessParams:
     for k, v in kw.items():
         if k not in _PARAM_NAMES:
             raise ValueError(f"unknown roundness parameter {k!r}; known: {', '.join(_PARAM_NAMES)}")
-        setattr(p, k, v)
+        if k in ("min_corner_points", "phases"):
+            if float(v) != int(v):
+                raise ValueError(f"roundness parameter {k} must be an integer, got {v!r}")
+            v = int(v)
+        try:
+            setattr(p, k, v)
+        except TypeError:
+            raise ValueError(f"roundness parameter {k} must be a number, got {v!r}") from None
     p.check()
     return p
 

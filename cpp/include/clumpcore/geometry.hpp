@@ -74,6 +74,20 @@ double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b);
 /// Distance from p to the line through a and b (to a when a == b).
 double dist_point_line(const Vec2& p, const Vec2& a, const Vec2& b);
 
+/// Point-in-polygon queries against one polygon in O(n / bands) each: edges are bucketed
+/// into horizontal bands, and the even-odd ray test only visits the query's band.
+class InsideTest {
+ public:
+  explicit InsideTest(const Polygon& p);
+  bool operator()(const Vec2& q) const;
+
+ private:
+  const Polygon& p_;
+  double y0_ = 0, h_ = 1;
+  int nb_ = 1;
+  std::vector<int> start_, items_;
+};
+
 /// Distance from q to the polygon boundary (brute force over edges).
 double dist_to_boundary(const Polygon& p, const Vec2& q);
 

@@ -25,6 +25,7 @@ struct RoundnessParams {
   double pixel_tolerance = 0.5; // digitisation allowance added to both, in input pixels
   double flat_factor = 1.5;     // chords flatter than flat_factor·r_ins are not corner parts
   int min_corner_points = 5;    // fewest outline points a corner circle is fitted to
+  int phases = 1;               // discretisation start points R is averaged over
   void check() const;
 };
 
