@@ -4,6 +4,7 @@ add_library(clumpcore_core STATIC
   src/contour.cpp
   src/medial_axis.cpp
   src/shape.cpp
+  src/clump.cpp
 )
 target_include_directories(clumpcore_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(clumpcore_core PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL)
@@ -18,6 +19,7 @@ if(CLUMPCORE_BUILD_PYTHON)
     bindings/module.cpp
     bindings/export_geometry.cpp
     bindings/export_shape.cpp
+    bindings/export_clump.cpp
   )
   target_link_libraries(_core PRIVATE clumpcore_core)
   clumpcore_warnings(_core)
@@ -31,6 +33,7 @@ if(CLUMPCORE_BUILD_TESTS)
     tests/test_contour.cpp
     tests/test_medial_axis.cpp
     tests/test_shape.cpp
+    tests/test_clump.cpp
   )
   target_link_libraries(clumpcore_tests PRIVATE clumpcore_core doctest::doctest)
   clumpcore_warnings(clumpcore_tests)

@@ -83,3 +83,14 @@ def test_medial_axis_vertices_are_inside_with_true_clearance():
         assert _inside(poly, v)
         assert _seg_dist(poly, v) == pytest.approx(r, rel=1e-12)
     assert mic[2] == pytest.approx(rad.max())
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_pixel_outlines_shifted_by_arbitrary_offsets(seed):
+    """Regression: a pixel outline shifted by a non-representable offset is nearly (not exactly)
+    degenerate; CGAL's exact construction used to divide by zero (process killed by SIGFPE)."""
+    rng = np.random.default_rng(seed)
+    poly = _core.trace_outline(synthetic.rasterize(synthetic.rounded_polygon(5, 1, 0.3, rng.uniform(0, 1)), 90))
+    base = _core.max_inscribed_circle(poly).r
+    for off in rng.uniform(-100, 100, (5, 2)):
+        assert _core.max_inscribed_circle(poly + off).r == pytest.approx(base, rel=1e-9)

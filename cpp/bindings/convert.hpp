@@ -32,5 +32,6 @@ inline pyb::tuple to_tuple(const Circle& c) { return pyb::make_tuple(c.c.x(), c.
 
 void export_geometry(pyb::module_& m);
 void export_shape(pyb::module_& m);
+void export_clump(pyb::module_& m);
 
 }  // namespace clumpcore::py

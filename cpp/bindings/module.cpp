@@ -13,4 +13,5 @@ PYBIND11_MODULE(_core, m) {
 #endif
   clumpcore::py::export_geometry(m);
   clumpcore::py::export_shape(m);
+  clumpcore::py::export_clump(m);
 }

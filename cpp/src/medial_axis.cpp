@@ -3,7 +3,6 @@
 #include <CGAL/Segment_Delaunay_graph_2.h>
 #include <CGAL/Segment_Delaunay_graph_filtered_traits_2.h>
 #include <CGAL/Simple_cartesian.h>
-#include <CGAL/Gmpzf.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,11 +14,11 @@ namespace clumpcore {
 namespace {
 
 using K = CGAL::Simple_cartesian<double>;
-// interval filter first; exact fallback on GMP floats (exact for every double input, and
-// faster than rationals on the many degenerate configurations of pixel outlines)
+// CGAL's default filtered traits: interval arithmetic first, exact rationals (GMP) when the
+// filter fails. (GMP floats, Gmpzf, were faster on pixel outlines but abort the process with
+// SIGFPE on some inputs: a non-finite intermediate reaches mpz_set_d.)
 using Gt = CGAL::Segment_Delaunay_graph_filtered_traits_without_intersections_2<
-    K, CGAL::Field_with_sqrt_tag, CGAL::Simple_cartesian<CGAL::Gmpzf>,
-    CGAL::Integral_domain_without_division_tag>;
+    K, CGAL::Field_with_sqrt_tag>;
 using SDG = CGAL::Segment_Delaunay_graph_2<Gt>;
 
 }  // namespace
@@ -88,8 +87,32 @@ double BoundaryDistance::operator()(const Vec2& q) const {
 
 namespace {
 
+// The diagram is built on coordinates relative to `origin`, rounded to a binary grid 2^-40 of
+// the polygon's extent. Outlines shifted by an arbitrary offset (pixel outlines translated by a
+// non-representable amount) are otherwise nearly but not exactly degenerate, and CGAL's exact
+// Voronoi-vertex construction then divides by zero (SIGFPE). On the grid those configurations
+// become exactly degenerate, which the exact predicates handle. The shift of each vertex is
+// below 1e-12 of the extent; clearances are always recomputed on the original polygon.
+struct Snap {
+  Vec2 origin{0, 0};
+  double q = 1;  // grid step
+  explicit Snap(const Polygon& poly) {
+    Vec2 lo = poly[0], hi = poly[0];
+    for (const Vec2& v : poly) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+    const double ext = std::max((hi - lo).maxCoeff(), 1e-300);
+    q = std::ldexp(1.0, static_cast<int>(std::ceil(std::log2(ext))) - 40);
+    origin = Vec2(std::round(lo.x() / q) * q, std::round(lo.y() / q) * q);
+  }
+  K::Point_2 to(const Vec2& v) const {
+    return K::Point_2(std::round((v.x() - origin.x()) / q) * q, std::round((v.y() - origin.y()) / q) * q);
+  }
+  Vec2 from(const K::Point_2& p) const {
+    return Vec2(CGAL::to_double(p.x()), CGAL::to_double(p.y())) + origin;
+  }
+};
+
 // Segment Delaunay graph of the polygon edges listed in `edges` (all when empty).
-void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges) {
+void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges, const Snap& snap) {
   const int n = static_cast<int>(poly.size());
   // points first, then the edges between their handles (avoids re-locating shared end points)
   std::vector<SDG::Vertex_handle> vh(n);
@@ -97,7 +120,7 @@ void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges) {
   for (int e : edges) used[e] = used[(e + 1) % n] = 1;
   SDG::Vertex_handle hint;  // polygon order is spatially coherent: locate from the last one
   for (int i = 0; i < n; ++i)
-    if (used[i]) hint = vh[i] = sdg.insert(K::Point_2(poly[i].x(), poly[i].y()), hint);
+    if (used[i]) hint = vh[i] = sdg.insert(snap.to(poly[i]), hint);
   if (edges.empty()) {
     for (int i = 0; i < n; ++i) sdg.insert(vh[i], vh[(i + 1) % n]);
   } else {
@@ -107,14 +130,14 @@ void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges) {
 
 // Voronoi vertices strictly inside the polygon, with their true clearance.
 template <class F>
-void interior_vertices(const SDG& sdg, const Polygon& poly, const BoundaryDistance& dist, F&& emit) {
+void interior_vertices(const SDG& sdg, const Polygon& poly, const Snap& snap,
+                       const BoundaryDistance& dist, F&& emit) {
   const InsideTest inside(poly);
   double scale = 0;
   for (const Vec2& v : poly) scale = std::max(scale, v.cwiseAbs().maxCoeff());
   const double eps = 1e-12 * std::max(scale, 1.0);
   for (auto f = sdg.finite_faces_begin(); f != sdg.finite_faces_end(); ++f) {
-    const K::Point_2 pp = sdg.primal(f);
-    const Vec2 q(CGAL::to_double(pp.x()), CGAL::to_double(pp.y()));
+    const Vec2 q = snap.from(sdg.primal(f));
     // degenerate faces (collinear runs of pixel edges) can put their dual far away
     if (!std::isfinite(q.x()) || !std::isfinite(q.y())) continue;
     if (!inside(q)) continue;
@@ -128,11 +151,12 @@ void interior_vertices(const SDG& sdg, const Polygon& poly, const BoundaryDistan
 
 MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
   SDG sdg;
-  build_sdg(sdg, poly, {});
+  const Snap snap(poly);
+  build_sdg(sdg, poly, {}, snap);
   BoundaryDistance dist(poly);
   MedialAxis ma;
   std::unordered_map<const void*, int> index;  // face -> vertex number (for the edges)
-  interior_vertices(sdg, poly, dist, [&](SDG::Face_handle f, const Vec2& q, double r) {
+  interior_vertices(sdg, poly, snap, dist, [&](SDG::Face_handle f, const Vec2& q, double r) {
     if (with_edges) index[&*f] = static_cast<int>(ma.vertices.size());
     ma.vertices.push_back(q);
     ma.radius.push_back(r);

@@ -316,7 +316,7 @@ class CornerFinder {
 
 }  // namespace
 
-Measurement measure(const Polygon& outline, const RoundnessParams& prm) {
+Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAxis* axis) {
   prm.check();
   const Polygon p = validate_polygon(outline);
   Measurement m;
@@ -330,7 +330,12 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm) {
   const Polygon hull = convex_hull(p);
   m.box = min_area_rect(hull);
   m.mec = min_enclosing_circle(hull);
-  m.mic = max_inscribed_circle(p);
+  if (axis) {
+    *axis = medial_axis(p, true);
+    m.mic = axis->mic;
+  } else {
+    m.mic = max_inscribed_circle(p);
+  }
   {
     Eigen::Matrix2d cov;
     cov << mo.iyy, mo.ixy, mo.ixy, mo.ixx;  // [[∫x², ∫xy], [∫xy, ∫y²]]

@@ -1,11 +1,13 @@
 """clumpcore: soil grain images to DEM clumps.
 
 Stages (see DESIGN.md): grain images -> shape measurement -> clumps -> library -> specimen ->
-DEM. Implemented so far: reading grains and measuring their size, sphericity and roundness.
+DEM. Implemented so far: reading grains, measuring their size, sphericity and roundness, and
+turning them into corner-preserving clumps.
 """
 from ._core import InputError, ComputeError  # noqa: F401
 from .image import Grain, GrainSet, read_grains, grains_from_mask
 from .shape import Measurement, RoundnessParams, measure, measure_many, params
+from .clump import Clump, make_clump, clump_params
 from . import synthetic
 
 __version__ = "0.1.0"
@@ -13,5 +15,6 @@ __version__ = "0.1.0"
 __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask",
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
+    "Clump", "make_clump", "clump_params",
     "synthetic", "InputError", "ComputeError", "__version__",
 ]

@@ -119,6 +119,29 @@ def cmd_demo(a) -> int:
     return 0
 
 
+def cmd_clump(a) -> int:
+    """Clump every grain of the inputs; one JSON line per clump, pictures on request."""
+    from .clump import make_clump
+    from .image import read_grains
+    from .plots import plot_clump
+
+    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area)
+    for src, lab, why in gs.skipped:
+        print(f"skipped {os.path.basename(src)}#{lab}: {why}", file=sys.stderr)
+    if not gs.grains:
+        raise ValueError("no grain to clump in the input (see the skipped lines above)")
+    for i, g in enumerate(gs.grains):
+        c = make_clump(g, ar=a.ar, max_dev=a.max_dev or None)
+        print(json.dumps({"source": g.source, "label": g.label, "n_c": c.n_c, "n_corner": c.n_corner,
+                          "ar": round(c.ar, 5), "hausdorff": round(c.hausdorff, 5),
+                          "R_grain": c.R_grain, "S_grain": c.S_grain, "R": c.R, "S": c.S}))
+        if a.plot:
+            path = a.plot if len(gs.grains) == 1 else f"{os.path.splitext(a.plot)[0]}_{i:04d}.png"
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            plot_clump(c, path, g.outline)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clumpcore", description="soil grain images to DEM clumps")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -131,6 +154,15 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--threads", type=int, default=0, help="0: all cores")
     _add_param_args(m)
     m.set_defaults(func=cmd_measure)
+    c = sub.add_parser("clump", help="turn grains into corner-preserving clumps")
+    c.add_argument("paths", nargs="+")
+    c.add_argument("--ar", type=float, default=0.995, help="target clump area / grain area")
+    c.add_argument("--max-dev", dest="max_dev", type=float, default=0.0,
+                   help="also stop at this Hausdorff deviation (units of d); 0: off")
+    c.add_argument("--plot", help="picture path (one grain) or prefix (several)")
+    c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
+    c.set_defaults(func=cmd_clump)
     d = sub.add_parser("demo", help="measure the built-in example grains (main job, defaults)")
     d.add_argument("--out", default="out/demo")
     d.set_defaults(func=cmd_demo)

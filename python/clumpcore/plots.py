@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_measurement", "plot_distribution"]
+__all__ = ["plot_measurement", "plot_distribution", "plot_clump"]
 
 
 def _figure(figsize=(4.5, 4.5)):
@@ -63,6 +63,34 @@ def plot_distribution(ms, path, title: str = "") -> None:
     axs[2].set_xlim(0, 1), axs[2].set_ylim(0, 1)
     axs[2].set_xlabel("R"), axs[2].set_ylabel("S")
     fig.suptitle(title or f"{ok.sum()} grains", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_clump(clump, path, outline: np.ndarray | None = None, title: str | None = None) -> None:
+    """The clump in its normalised frame: corner circles and non-corner circles in two colours
+    over the grain outline (like Fig. 2d of the corner-preserving method)."""
+    import matplotlib.patches as mp
+
+    plt, fig = _figure()
+    ax = fig.add_subplot(111)
+    if outline is not None:
+        c, s = np.cos(-clump.angle), np.sin(-clump.angle)
+        u = (np.asarray(outline) - np.asarray(clump.origin)) / clump.scale
+        g = u @ np.array([[c, s], [-s, c]])
+        g = np.vstack([g, g[:1]])
+        ax.plot(g[:, 0], g[:, 1], color="k", lw=1.0)
+    for (x, y, r), corner in zip(clump.circles, clump.is_corner):
+        ax.add_patch(mp.Circle((x, y), r, fill=False, lw=0.8,
+                               color="tab:red" if corner else "tab:blue"))
+    ax.set_aspect("equal")
+    lim = np.abs(clump.circles[:, :2]).max() + clump.circles[:, 2].max()
+    ax.set_xlim(-lim, lim), ax.set_ylim(-lim, lim)
+    ax.set_title(title or f"n_c = {clump.n_c} ({clump.n_corner} corner, red)  AR = {clump.ar:.3f}\n"
+                 f"grain R={clump.R_grain:.2f} S={clump.S_grain:.2f}  clump R={clump.R:.2f} S={clump.S:.2f}",
+                 fontsize=8)
+    ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -62,7 +62,9 @@ struct Measurement {
 };
 
 /// Measures one outline (closed polygon; any orientation). Throws InputError on a bad outline.
-Measurement measure(const Polygon& outline, const RoundnessParams& params = {});
+/// When `axis` is given, the outline's full medial axis is stored there (the clump stage uses it).
+Measurement measure(const Polygon& outline, const RoundnessParams& params = {},
+                    MedialAxis* axis = nullptr);
 
 /// Measures many outlines on `threads` threads (0: all cores). Results do not depend on the
 /// thread count. errors[i] is empty on success, else the message of the InputError.

@@ -1,0 +1,82 @@
+#include <pybind11/stl.h>
+
+#include "clumpcore/clump.hpp"
+#include "convert.hpp"
+
+namespace clumpcore::py {
+
+namespace {
+
+std::vector<Circle> to_circles(const Array& a) {
+  if (a.ndim() != 2 || a.shape(1) != 3) throw InputError("circles must be an (n, 3) array of x, y, r");
+  auto r = a.unchecked<2>();
+  std::vector<Circle> cs(static_cast<size_t>(a.shape(0)));
+  for (pyb::ssize_t i = 0; i < a.shape(0); ++i) {
+    if (!(r(i, 2) > 0) || !std::isfinite(r(i, 0)) || !std::isfinite(r(i, 1)) || !std::isfinite(r(i, 2)))
+      throw InputError("circle " + std::to_string(i) + " has a non-finite centre or radius <= 0");
+    cs[i] = {Vec2(r(i, 0), r(i, 1)), r(i, 2)};
+  }
+  return cs;
+}
+
+}  // namespace
+
+void export_clump(pyb::module_& m) {
+  pyb::class_<ClumpParams>(m, "ClumpParams")
+      .def(pyb::init<>())
+      .def_readwrite("target_ar", &ClumpParams::target_ar)
+      .def_readwrite("max_dev", &ClumpParams::max_dev)
+      .def_readwrite("max_circles", &ClumpParams::max_circles)
+      .def_readwrite("grid", &ClumpParams::grid)
+      .def("check", &ClumpParams::check);
+  m.def(
+      "union_properties",
+      [](const Array& circles) {
+        const UnionProps u = union_properties(to_circles(circles));
+        return pyb::make_tuple(u.area, u.centroid.x(), u.centroid.y(), u.polar);
+      },
+      pyb::arg("circles"), "Exact (area, cx, cy, polar moment about the centroid) of a union of circles.");
+  m.def(
+      "union_boundary_points",
+      [](const Array& circles, double spacing) {
+        return to_array(union_boundary_points(to_circles(circles), spacing));
+      },
+      pyb::arg("circles"), pyb::arg("spacing"));
+  m.def(
+      "make_clump",
+      [](const Array& outline, const ClumpParams& cp, const RoundnessParams& rp) {
+        const Polygon p = to_polygon(outline);
+        Clump c;
+        {
+          pyb::gil_scoped_release nogil;
+          c = make_clump(p, cp, rp);
+        }
+        Array circ({static_cast<pyb::ssize_t>(c.circles.size()), pyb::ssize_t(3)});
+        auto w = circ.mutable_unchecked<2>();
+        pyb::array_t<bool> corner(static_cast<pyb::ssize_t>(c.circles.size()));
+        auto wc = corner.mutable_unchecked<1>();
+        for (size_t i = 0; i < c.circles.size(); ++i) {
+          w(i, 0) = c.circles[i].c.x(), w(i, 1) = c.circles[i].c.y(), w(i, 2) = c.circles[i].r;
+          wc(i) = c.is_corner[i] != 0;
+        }
+        pyb::dict d;
+        d["circles"] = circ;
+        d["is_corner"] = corner;
+        d["n_corner"] = c.n_corner;
+        d["grain_area"] = c.grain_area;
+        d["clump_area"] = c.clump_area;
+        d["ar"] = c.ar;
+        d["polar"] = c.polar;
+        d["offset"] = pyb::make_tuple(c.offset.x(), c.offset.y());
+        d["hausdorff"] = c.hausdorff;
+        d["mean_dev"] = c.mean_dev;
+        d["protrusion"] = c.protrusion;
+        d["scale"] = c.scale;
+        d["angle"] = c.angle;
+        d["origin"] = pyb::make_tuple(c.origin.x(), c.origin.y());
+        return d;
+      },
+      pyb::arg("outline"), pyb::arg("params") = ClumpParams{}, pyb::arg("roundness") = RoundnessParams{});
+}
+
+}  // namespace clumpcore::py

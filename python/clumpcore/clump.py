@@ -1,0 +1,128 @@
+"""Corner-preserving clumps (Zheng & Hryciw): a grain becomes a rigid set of overlapping circles.
+
+The corner circles found while measuring roundness are kept as they are; the rest of the grain
+is filled with circles centred on the medial axis and tangent to the outline (inscribed), chosen
+greedily by the grain area they add until the clump area ratio AR = clump area / grain area
+reaches the target (the single accuracy knob), or the boundary deviation falls below ``max_dev``.
+
+Geometry is normalised as in DESIGN.md: centroid of the grain at the origin, principal axis along
+x, unit equal-area diameter; ``scale`` (the grain's d in input units), ``angle`` and ``origin``
+map back to the input frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .image import Grain
+from .shape import _outline_of, params as _rparams
+
+__all__ = ["Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_MAX_DEV"]
+
+# Default accuracy: AR = 0.995. In bench/bench_clump.py's scan it is the lowest target at which
+# every analytic test shape keeps its R within 0.05 and S within 0.02 of the grain's (11-65
+# circles; AR 0.97 gives 5-15 circles but R errors up to 0.4, because the uncovered gaps next to
+# the corners read as blunter corners). A grain measured as a disc stays one circle.
+DEFAULT_AR = 0.995
+DEFAULT_MAX_DEV = None
+
+
+def clump_params(ar: float = DEFAULT_AR, max_dev: float | None = None, max_circles: int = 400,
+                 grid: float = 0.01) -> _core.ClumpParams:
+    p = _core.ClumpParams()
+    p.target_ar = float(ar)
+    p.max_dev = 0.0 if max_dev is None else float(max_dev)
+    p.max_circles = int(max_circles)
+    p.grid = float(grid)
+    p.check()
+    return p
+
+
+@dataclass
+class Clump:
+    """A clump in the normalised frame (d = 1)."""
+
+    circles: np.ndarray          # (n, 3) x, y, r
+    is_corner: np.ndarray        # (n,) bool
+    grain_area: float            # normalised grain area (pi/4 up to the polygon's shape)
+    clump_area: float            # exact area of the union of circles
+    ar: float                    # clump_area / grain_area
+    polar: float                 # polar second moment of the union about its centroid
+    centroid: tuple              # union centroid (close to the origin)
+    hausdorff: float             # boundary deviation (units of d)
+    mean_dev: float
+    protrusion: float            # how far the worst circle reaches outside the grain (units of d)
+    scale: float                 # grain d in input units
+    angle: float                 # principal-axis angle of the grain in the input frame
+    origin: tuple                # grain centroid in input units
+    R_grain: float = float("nan")
+    S_grain: float = float("nan")
+    R: float = float("nan")      # roundness of the clump's own outline
+    S: float = float("nan")      # sphericity of the clump's own outline
+    source: str = ""
+    label: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n_c(self) -> int:
+        return int(len(self.circles))
+
+    @property
+    def n_corner(self) -> int:
+        return int(self.is_corner.sum())
+
+    def in_input_frame(self) -> np.ndarray:
+        """Circles (x, y, r) mapped back to the input frame (e.g. pixels)."""
+        c, s = np.cos(self.angle), np.sin(self.angle)
+        xy = self.circles[:, :2] @ np.array([[c, s], [-s, c]]) * self.scale + np.asarray(self.origin)
+        return np.column_stack([xy, self.circles[:, 2] * self.scale])
+
+    def outline(self, px: int = 256) -> np.ndarray:
+        """Outer outline of the union, traced on a raster with ``px`` pixels per unit d."""
+        return union_outline(self.circles, px)
+
+
+def union_outline(circles: np.ndarray, px: int = 256) -> np.ndarray:
+    """Marching-squares outline of a union of circles rasterised at px pixels per unit."""
+    lo = (circles[:, :2] - circles[:, 2:3]).min(0)
+    hi = (circles[:, :2] + circles[:, 2:3]).max(0)
+    n = np.ceil((hi - lo) * px).astype(int) + 5
+    img = np.zeros((n[1], n[0]), np.uint8)
+    for x, y, r in circles:
+        cx, cy, rr = (x - lo[0]) * px + 2, (y - lo[1]) * px + 2, r * px
+        x0, x1 = int(max(cx - rr - 1, 0)), int(min(cx + rr + 2, n[0]))
+        y0, y1 = int(max(cy - rr - 1, 0)), int(min(cy + rr + 2, n[1]))
+        yy, xx = np.mgrid[y0:y1, x0:x1]
+        img[y0:y1, x0:x1] |= ((xx - cx) ** 2 + (yy - cy) ** 2 <= rr * rr).astype(np.uint8)
+    poly = _core.trace_outline(img)
+    return (poly - 2) / px + lo
+
+
+def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MAX_DEV,
+               measure_self: bool = True, roundness=None, **kw) -> Clump:
+    """Clump of a grain (a :class:`Grain` or an (n, 2) outline).
+
+    ``ar``: target clump area / grain area; ``max_dev``: also stop when the Hausdorff boundary
+    deviation (units of d) is below it (None: AR alone decides). ``measure_self`` measures R and S of the
+    clump's own outline (and of the grain) so the shape kept can be compared.
+    """
+    outline, src, lab = _outline_of(grain)
+    cp = clump_params(ar, max_dev, **kw)
+    rp = roundness if roundness is not None else _rparams()
+    d = _core.make_clump(outline, cp, rp)
+    c = Clump(circles=d["circles"], is_corner=d["is_corner"], grain_area=d["grain_area"],
+              clump_area=d["clump_area"], ar=d["ar"], polar=d["polar"], centroid=tuple(d["offset"]),
+              hausdorff=d["hausdorff"], mean_dev=d["mean_dev"], protrusion=d["protrusion"],
+              scale=d["scale"], angle=d["angle"], origin=tuple(d["origin"]), source=src, label=lab)
+    if measure_self:
+        g = _core.measure(outline, rp)
+        c.R_grain, c.S_grain = g["R"], g["S"]
+        # measured on a raster at the grain's own resolution (d pixels per d, at least 64), so
+        # that grain and clump are seen alike: the pixel-based floors of the roundness
+        # parameters then mean the same for both
+        px = int(max(64, round(c.scale)))
+        own = _core.measure(c.outline(px) * px, rp)
+        c.R, c.S = own["R"], own["S"]
+    return c
