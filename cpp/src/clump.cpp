@@ -204,6 +204,25 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
     }
   }
 
+  // non-maximum suppression: the medial axis of a pixel outline has many near-duplicate
+  // vertices; a candidate closer than a fifth of its radius (or a grid step) to a larger kept
+  // one covers nearly the same samples
+  {
+    std::sort(cand.begin(), cand.end(), [](const Circle& a, const Circle& b) { return a.r > b.r; });
+    std::vector<Circle> kept;
+    for (const Circle& c : cand) {
+      const double lim = std::max(0.2 * c.r, h);
+      bool near = false;
+      for (const Circle& k : kept)
+        if ((k.c - c.c).squaredNorm() < lim * lim) {
+          near = true;
+          break;
+        }
+      if (!near) kept.push_back(c);
+    }
+    cand.swap(kept);
+  }
+
   // coverage samples on a grid inside the grain
   Vec2 lo = g[0], hi = g[0];
   for (const Vec2& v : g) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
@@ -232,14 +251,20 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
         if (k >= 0 && (sp[k] - c.c).squaredNorm() <= r2) f(k);
       }
   };
-  auto gain = [&](const Circle& c) {
+  auto gain_of = [&](int k) {
     int n = 0;
-    for_points(c, [&](int k) { n += !covered[k]; });
+    for_points(cand[k], [&](int q) { n += !covered[q]; });
     return n;
   };
   for (const Circle& c : sel) for_points(c, [&](int k) { covered[k] = 1; });
 
+  long n_cov = 0;
+  for (char c : covered) n_cov += c;
   auto done = [&]() {
+    // the covered-sample fraction tracks AR to about a grid step; the exact union area is only
+    // worth computing near the target
+    const double ar_est = n_cov * h * h / out.grain_area;
+    if (ar_est < cp.target_ar - 0.02 && cp.max_dev <= 0) return false;
     const UnionProps u = union_properties(sel);
     out.clump_area = u.area;
     out.ar = u.area / out.grain_area;
@@ -252,7 +277,14 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
   };
   // lazy greedy maximum coverage: gains only shrink as circles are added
   std::priority_queue<std::pair<int, int>> heap;
-  for (size_t k = 0; k < cand.size(); ++k) heap.push({gain(cand[k]), static_cast<int>(k)});
+  // keys start as upper bounds (the samples a circle could cover at most), so candidates are
+  // only evaluated when they reach the top
+  // (the samples a circle could cover at most)
+  auto bound = [&](int k) { return static_cast<int>(M_PI * cand[k].r * cand[k].r / (h * h)) + 4; };
+  for (size_t k = 0; k < cand.size(); ++k) heap.push({bound(static_cast<int>(k)), static_cast<int>(k)});
+  std::vector<int> by_size(cand.size());
+  for (size_t k = 0; k < cand.size(); ++k) by_size[k] = static_cast<int>(k);
+  std::sort(by_size.begin(), by_size.end(), [&](int a, int b) { return cand[a].r < cand[b].r; });
   // a grain the roundness step found to be one circle (its single corner fits the whole
   // outline) is modelled by that circle alone
   const bool disc = m.corners.size() == 1 && m.corners[0].first == 0 &&
@@ -262,7 +294,7 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
   while (!finished && !heap.empty() && static_cast<int>(sel.size()) < cp.max_circles) {
     int k = heap.top().second;
     heap.pop();
-    const int now = gain(cand[k]);
+    const int now = gain_of(k);
     if (now <= 0) continue;
     if (!heap.empty() && now < heap.top().first) {
       heap.push({now, k});
@@ -271,18 +303,20 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
     // when the best circle would overshoot the target area, the smallest one that still
     // reaches it is taken instead: fewer wasted points, AR close to the target
     // (once, with a margin for the sampling error of the point count)
-    const double need = 1.05 * (cp.target_ar - out.ar) * out.grain_area / (h * h) + 5;
+    const double need = 1.05 * (cp.target_ar * out.grain_area / (h * h) - n_cov) + 5;
     if (!replaced && now > need && need > 0) {
       replaced = true;
-      int best = k, best_gain = now;
-      for (size_t j = 0; j < cand.size(); ++j) {
-        const int gj = gain(cand[j]);
-        if (gj >= need && gj < best_gain) best = static_cast<int>(j), best_gain = gj;
+      // the smallest candidate (by radius) that still reaches the target
+      for (int j : by_size) {
+        if (bound(j) < need) continue;
+        if (gain_of(j) >= need) {
+          k = j;
+          break;
+        }
       }
-      k = best;
     }
     sel.push_back(cand[k]);
-    for_points(cand[k], [&](int q) { covered[q] = 1; });
+    for_points(cand[k], [&](int q) { n_cov += !covered[q]; covered[q] = 1; });
     finished = done();
   }
   if (sel.empty()) throw ComputeError("clump has no circle (no corner and no medial-axis candidate)");
