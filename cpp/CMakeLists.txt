@@ -5,6 +5,7 @@ add_library(clumpcore_core STATIC
   src/medial_axis.cpp
   src/shape.cpp
   src/clump.cpp
+  src/synthetic.cpp
 )
 target_include_directories(clumpcore_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(clumpcore_core PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL)

@@ -2,6 +2,7 @@
 
 #include "clumpcore/contour.hpp"
 #include "clumpcore/medial_axis.hpp"
+#include "clumpcore/synthetic.hpp"
 #include "convert.hpp"
 
 namespace clumpcore::py {
@@ -21,6 +22,26 @@ void export_geometry(pyb::module_& m) {
         return to_array(p);
       },
       pyb::arg("mask"), pyb::arg("tolerance") = 0.0, "Outer marching-squares outline (x=column, y=row) of a binary mask.");
+  m.def(
+      "rasterize_grain",
+      [](const Array& core, double rc, std::vector<int> k, std::vector<double> amp,
+         std::vector<double> phase, double px, int margin) {
+        if (k.size() != amp.size() || k.size() != phase.size())
+          throw InputError("harmonics, amplitudes and phases must have the same length");
+        const Polygon c = to_polygon(core, "core");
+        int size[2];
+        std::vector<std::uint8_t> img;
+        {
+          pyb::gil_scoped_release nogil;
+          img = rasterize_grain(c, rc, FourierBump{k, amp, phase}, px, margin, size);
+        }
+        pyb::array_t<std::uint8_t> out({size[0], size[1]});
+        std::copy(img.begin(), img.end(), out.mutable_data());
+        return out;
+      },
+      pyb::arg("core"), pyb::arg("rc"), pyb::arg("k"), pyb::arg("amp"), pyb::arg("phase"),
+      pyb::arg("px"), pyb::arg("margin") = 4,
+      "Binary image of a convex core grown by rc and perturbed by a Fourier series (y up).");
   m.def(
       "count_loops",
       [](const U8& mask) {

@@ -139,3 +139,71 @@ def example_grains():
         (rounded_rectangle(1.0, 0.3, 0.08, angle=-0.5), 260),
         (rounded_polygon(4, 1.0, 1.0, angle=0.7), 200),
     ]
+
+
+# ---------------------------------------------------------------------------------------------
+# random realistic grains for libraries
+
+
+@dataclass(frozen=True)
+class GrainSpec:
+    """Recipe of one synthetic grain: a random convex polygon (``n`` corners), stretched to the
+    width/length ratio ``elongation``, its corners rounded by ``rounding`` (fraction of the
+    inscribed radius: the angularity knob), and its outline perturbed by a random Fourier
+    spectrum of relative amplitude ``roughness``. ``seed`` fixes every random choice."""
+
+    seed: int
+    n: int = 6
+    elongation: float = 0.7
+    rounding: float = 0.4
+    roughness: float = 0.0
+    diameter_px: int = 128
+
+    def _parts(self):
+        rng = np.random.default_rng(self.seed)
+        # random convex core: n angles with jitter on the unit circle, stretched
+        ang = np.sort((np.arange(self.n) + rng.uniform(0.15, 0.85, self.n)) * 2 * np.pi / self.n)
+        core = np.stack([np.cos(ang), np.sin(ang) * self.elongation], 1)
+        # the core's apothem sets the scale of the rounding radius: R ~ rc / (apothem + rc)
+        edges = np.roll(core, -1, 0) - core
+        nrm = np.stack([edges[:, 1], -edges[:, 0]], 1) / np.linalg.norm(edges, axis=1)[:, None]
+        apothem = float(np.abs((core * nrm).sum(1)).min())
+        f = min(max(self.rounding, 1e-3), 0.95)
+        rc = apothem * f / (1 - f)
+        k = np.arange(3, 40)
+        amp = self.roughness * rng.normal(size=k.size) / k * (apothem + rc)   # 1/k spectrum
+        ph = rng.uniform(0, 2 * np.pi, k.size)
+        if not self.roughness:
+            k, amp, ph = k[:0], amp[:0], ph[:0]
+        return core, rc, k, amp, ph
+
+    def mask(self) -> np.ndarray:
+        """Binary image of the grain with equal-area diameter close to ``diameter_px``."""
+        from . import _core
+
+        core, rc, k, amp, ph = self._parts()
+        args = (np.ascontiguousarray(core), rc, k.tolist(), amp.tolist(), ph.tolist())
+        # the area is not known in closed form: measure it on a coarse raster, then rasterise
+        # at the scale that gives the requested equal-area diameter
+        px0 = 24.0
+        d0 = 2 * np.sqrt(_core.rasterize_grain(*args, px0).sum() / np.pi) / px0
+        return _core.rasterize_grain(*args, self.diameter_px / d0)
+
+
+def random_specs(n: int, seed: int = 0, target=None, diameter_px: int = 128) -> list:
+    """``n`` grain recipes spread over the R-S map, reproducible from ``seed``. ``target``: an
+    optional list of (R, S) locations to aim at (e.g. under-filled map cells); the recipe's
+    knobs are set from them, but the measured R and S decide where a grain is filed."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        if target is not None and len(target):
+            R, S = target[i % len(target)]
+            R = float(np.clip(R + rng.normal(0, 0.03), 0.05, 0.95))
+            S = float(np.clip(S + rng.normal(0, 0.03), 0.15, 1.0))
+        else:
+            R, S = float(rng.uniform(0.08, 0.95)), float(rng.uniform(0.2, 1.0))
+        out.append(GrainSpec(seed=int(rng.integers(0, 2**31 - 1)), n=int(rng.integers(3, 10)),
+                             elongation=S, rounding=R, roughness=float(rng.choice([0.0, 0.005, 0.015])),
+                             diameter_px=diameter_px))
+    return out
