@@ -74,6 +74,8 @@ void export_clump(pyb::module_& m) {
         d["scale"] = c.scale;
         d["angle"] = c.angle;
         d["origin"] = pyb::make_tuple(c.origin.x(), c.origin.y());
+        d["R"] = c.R;
+        d["S"] = c.S;
         return d;
       },
       pyb::arg("outline"), pyb::arg("params") = ClumpParams{}, pyb::arg("roundness") = RoundnessParams{});

@@ -169,6 +169,8 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
   const Polygon p = validate_polygon(outline);
   Clump out;
   out.origin = m.centroid;
+  out.R = m.R;
+  out.S = m.S;
   out.scale = m.d;
   out.angle = m.ellipse_angle;
   const double cs = std::cos(-out.angle), sn = std::sin(-out.angle);

@@ -183,9 +183,41 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
       }
       ma.edges.emplace_back(std::min(a->second, b->second), std::max(a->second, b->second));
     }
-    std::sort(ma.edges.begin(), ma.edges.end());
-    ma.edges.erase(std::unique(ma.edges.begin(), ma.edges.end()), ma.edges.end());
   }
+  // CGAL enumerates faces in an order that depends on memory addresses (its conflict-region
+  // bookkeeping is keyed by handles), so the same polygon can list its Voronoi vertices in a
+  // different order from run to run. Sort them (and renumber the edges) so that everything
+  // downstream is reproducible.
+  const size_t nv = ma.vertices.size();
+  std::vector<int> perm(nv), rank(nv);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
+    const Vec2 &u = ma.vertices[a], &v = ma.vertices[b];
+    return u.x() < v.x() || (u.x() == v.x() && (u.y() < v.y() || (u.y() == v.y() && ma.radius[a] < ma.radius[b])));
+  });
+  // degenerate (cocircular) configurations give several faces with the same dual point: they
+  // are one vertex, and merging them keeps the edge list independent of their order
+  std::vector<Vec2> vs;
+  std::vector<double> rs;
+  for (size_t i = 0; i < nv; ++i) {
+    const int k = perm[i];
+    if (vs.empty() || ma.vertices[k] != vs.back()) {
+      vs.push_back(ma.vertices[k]);
+      rs.push_back(ma.radius[k]);
+    }
+    rank[k] = static_cast<int>(vs.size()) - 1;
+  }
+  ma.vertices.swap(vs);
+  ma.radius.swap(rs);
+  std::vector<std::pair<int, int>> es;
+  for (const auto& e : ma.edges)
+    if (rank[e.first] != rank[e.second])
+      es.emplace_back(std::min(rank[e.first], rank[e.second]), std::max(rank[e.first], rank[e.second]));
+  ma.edges.swap(es);
+  std::sort(ma.edges.begin(), ma.edges.end());
+  ma.edges.erase(std::unique(ma.edges.begin(), ma.edges.end()), ma.edges.end());
+  const auto best = std::max_element(ma.radius.begin(), ma.radius.end());
+  ma.mic = {ma.vertices[static_cast<size_t>(best - ma.radius.begin())], *best};
   return ma;
 }
 

@@ -35,6 +35,11 @@ std::vector<std::uint8_t> rasterize_grain(const Polygon& core, double rc, const 
         for (int e = 0; e < n; ++e) d = std::min(d, dist_point_segment(p, core[e], core[(e + 1) % n]));
         if (d > rc + amax) continue;
       }
+      // the Fourier term only matters within amax of the rounded core's boundary
+      if (d + amax < rc) {
+        img[static_cast<size_t>(i) * w + j] = 1;
+        continue;
+      }
       const double b = bump.k.empty() ? 0.0 : bump(std::atan2(p.y(), p.x()));
       if (d - rc - b < 0) img[static_cast<size_t>(i) * w + j] = 1;
     }

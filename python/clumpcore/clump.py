@@ -115,10 +115,9 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
     c = Clump(circles=d["circles"], is_corner=d["is_corner"], grain_area=d["grain_area"],
               clump_area=d["clump_area"], ar=d["ar"], polar=d["polar"], centroid=tuple(d["offset"]),
               hausdorff=d["hausdorff"], mean_dev=d["mean_dev"], protrusion=d["protrusion"],
-              scale=d["scale"], angle=d["angle"], origin=tuple(d["origin"]), source=src, label=lab)
+              scale=d["scale"], angle=d["angle"], origin=tuple(d["origin"]), R_grain=d["R"],
+              S_grain=d["S"], source=src, label=lab)
     if measure_self:
-        g = _core.measure(outline, rp)
-        c.R_grain, c.S_grain = g["R"], g["S"]
         # measured on a raster at the grain's own resolution (d pixels per d, at least 64), so
         # that grain and clump are seen alike: the pixel-based floors of the roundness
         # parameters then mean the same for both

@@ -46,6 +46,7 @@ struct Clump {
   double scale = 1;              // input units per normalised unit (= grain d)
   double angle = 0;              // rotation applied: input frame → normalised frame
   Vec2 origin{0, 0};             // grain centroid in input coordinates
+  double R = 0, S = 0;           // the grain's roundness and sphericity (from its measurement)
 };
 
 /// Corner-preserving clump of a grain outline (input units, e.g. pixels).

@@ -1,0 +1,447 @@
+"""The clump library: clumps indexed by roundness and sphericity in one HDF5 file.
+
+Layout (format ``clumpcore-library``, ``format_version`` 1; see DESIGN.md):
+
+- per clump, sorted by (RL, SL, provenance) so that one map location is one contiguous slice:
+  ``RL SL id R S d_px area clump_area inertia n_c circle_offset source label bbox``;
+  keys are ``"RL_SL_id"`` with id counting from 1 within a location;
+- circles of all clumps concatenated (normalised frame, d = 1): ``xy (m, 2)``, ``r (m)``,
+  ``is_corner (m)``; clump k owns rows ``circle_offset[k]:circle_offset[k + 1]``. Coordinates
+  and radii are stored as 16-bit fixed point with step ``2**-14`` d (attribute ``quantum``):
+  6e-5 d, far below the clump's own boundary deviation (~1e-3 d), and it keeps a 100,000-clump
+  library under 60 MB; the mass properties are stored in float64 from the exact circles;
+- ``map/count`` and ``map/start`` (101 x 101) for O(1) location queries;
+- ``rejected``: every grain that was not filed, with its reason.
+
+Builds run chunk by chunk through a ``concurrent.futures``-style executor (a Dask distributed
+client works unchanged); each finished chunk is saved next to the target (``<path>.parts/``),
+so an interrupted build resumes where it stopped; the HDF5 file is written to a temporary name
+and renamed into place, so readers never see a half-written library.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import _core
+from .clump import DEFAULT_AR, clump_params
+from .image import read_grains
+from .shape import params as _rparams, params_dict as _rparams_dict
+from .synthetic import GrainSpec, random_specs
+
+__all__ = ["ClumpLibrary", "LibraryClump", "FORMAT", "FORMAT_VERSION", "key_of"]
+
+FORMAT = "clumpcore-library"
+FORMAT_VERSION = 1
+QUANTUM = 2.0 ** -14   # fixed-point step of stored circle coordinates (units of d)
+_PER_CLUMP = ("RL", "SL", "id", "R", "S", "d_px", "area", "clump_area", "inertia", "n_c", "label")
+
+
+def key_of(rl: int, sl: int, i: int) -> str:
+    return f"{int(rl)}_{int(sl)}_{int(i)}"
+
+
+@dataclass
+class LibraryClump:
+    key: str
+    R: float
+    S: float
+    d_px: float
+    n_c: int
+    circles: np.ndarray       # (n_c, 3) x, y, r in the normalised frame (d = 1)
+    is_corner: np.ndarray
+    area: float               # grain area (normalised)
+    clump_area: float         # exact union area (normalised)
+    inertia: float            # polar second moment of the union about its centroid (normalised)
+    source: str
+    label: int
+
+
+# ---------------------------------------------------------------------------------------------
+# building
+
+
+def _work_one(item, rp, cp):
+    """(kind, payload) -> (record dict, None) or (None, reason)."""
+    kind, payload = item
+    try:
+        if kind == "synthetic":
+            spec = GrainSpec(**payload)
+            from .image import grains_from_mask
+
+            gs = grains_from_mask(spec.mask() > 0, source=f"synthetic:{spec.seed}")
+            if not gs.grains:
+                return None, gs.skipped[0][2] if gs.skipped else "no grain in the raster"
+            outline, source, label, bbox = gs.grains[0].outline, "synthetic", spec.seed, gs.grains[0].bbox
+        else:
+            outline, source, label, bbox = payload["outline"], payload["source"], payload["label"], payload["bbox"]
+        c = _core.make_clump(outline, cp, rp)
+        if not np.isfinite(c["R"]):
+            return None, "roundness undefined (no corner circle could be fitted)"
+        rec = dict(R=c["R"], S=c["S"], d_px=c["scale"], area=c["grain_area"], clump_area=c["clump_area"],
+                   inertia=c["polar"], circles=c["circles"], is_corner=c["is_corner"], source=source,
+                   label=int(label), bbox=np.asarray(bbox, float))
+        return rec, None
+    except (ValueError, RuntimeError) as e:
+        return None, str(e)
+
+
+def _work_chunk(items, rp_dict, cp_dict):
+    rp = _rparams(**rp_dict)
+    cp = clump_params(cp_dict["target_ar"], cp_dict["max_dev"] or None, cp_dict["max_circles"], cp_dict["grid"])
+    recs, rej = [], []
+    for it in items:
+        rec, why = _work_one(it, rp, cp)
+        if rec is None:
+            p = it[1]
+            rej.append((p.get("source", "synthetic"), int(p.get("label", p.get("seed", 0))), why))
+        else:
+            recs.append(rec)
+    return recs, rej
+
+
+def _save_part(path, recs, rej):
+    """One finished chunk, written atomically."""
+    n = len(recs)
+    off = np.zeros(n + 1, np.int64)
+    if n:
+        off[1:] = np.cumsum([len(r["circles"]) for r in recs])
+    arrays = {k: np.array([r[k] for r in recs], float) for k in ("R", "S", "d_px", "area", "clump_area", "inertia")}
+    arrays["label"] = np.array([r["label"] for r in recs], np.int64)
+    arrays["bbox"] = np.array([r["bbox"] for r in recs], float).reshape(n, 4)
+    arrays["source"] = np.array([r["source"] for r in recs], dtype=object).astype(str)
+    arrays["circles"] = np.concatenate([r["circles"] for r in recs]) if n else np.zeros((0, 3))
+    arrays["is_corner"] = np.concatenate([r["is_corner"] for r in recs]) if n else np.zeros(0, bool)
+    arrays["offset"] = off
+    arrays["rejected"] = np.array([json.dumps(list(x)) for x in rej], dtype=str)
+    d = os.path.dirname(path)
+    fd, tmp = tempfile.mkstemp(dir=d, suffix=".npz.tmp")
+    os.close(fd)
+    with open(tmp, "wb") as f:
+        np.savez(f, **arrays)
+    os.replace(tmp, path)
+
+
+def _load_part(path):
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None):
+    """Deterministic work list: real grains (duplicates dropped) then synthetic recipes."""
+    items, rejected, seen = [], [], {}
+    if sources:
+        gs = read_grains(sources, min_area=min_area)
+        rejected.extend((s, int(lab), why) for s, lab, why in gs.skipped)
+        for g in gs.grains:
+            h = hashlib.sha1(np.round(g.outline - g.outline.min(0), 6).tobytes()).hexdigest()
+            if h in seen:
+                rejected.append((g.source, int(g.label), f"duplicate of {seen[h]}"))
+                continue
+            seen[h] = f"{g.source}#{g.label}"
+            items.append(("real", {"outline": g.outline, "source": g.source, "label": int(g.label),
+                                   "bbox": tuple(float(v) for v in g.bbox)}))
+    if synthetic:
+        for s in random_specs(synthetic, seed=seed, target=target, diameter_px=diameter_px):
+            items.append(("synthetic", asdict(s)))
+    return items, rejected
+
+
+class ClumpLibrary:
+    """A clump library file opened for reading (see :meth:`build` to make one)."""
+
+    # ---------------------------------------------------------------- build
+    @classmethod
+    def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
+              executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
+              diameter_px: int = 128, roundness=None, _stop_after: int | None = None):
+        """Build a library at ``path`` from real grain files/folders ``sources`` plus
+        ``synthetic`` random grains (reproducible from ``seed``).
+
+        ``executor``: a ``concurrent.futures``-style executor (``submit`` returning futures
+        with ``result()``); default: a process pool on all cores. Finished chunks are kept in
+        ``<path>.parts/`` until the library is complete, so rerunning an interrupted build
+        continues where it stopped and gives the same file."""
+        from tqdm.auto import tqdm
+
+        path = os.fspath(path)
+        rp = roundness if roundness is not None else _rparams()
+        cp = clump_params(ar)
+        rp_d = _rparams_dict(rp)
+        cp_d = {"target_ar": cp.target_ar, "max_dev": cp.max_dev, "max_circles": cp.max_circles, "grid": cp.grid}
+        items, pre_rej = _items_from(list(sources) if not isinstance(sources, (str, os.PathLike)) else [sources],
+                                     synthetic, seed, min_area, diameter_px)
+        if not items:
+            raise ValueError("nothing to build: no readable grain in the sources and synthetic = 0")
+        gen = {"roundness": rp_d, "clump": cp_d, "sources": [os.fspath(s) for s in (sources if not isinstance(sources, (str, os.PathLike)) else [sources])],
+               "synthetic": int(synthetic), "seed": int(seed), "min_area": min_area, "diameter_px": diameter_px,
+               "chunk": int(chunk)}
+        parts = path + ".parts"
+        os.makedirs(parts, exist_ok=True)
+        # a parts folder from a build with other settings must not be mixed in
+        stamp = os.path.join(parts, "settings.json")
+        settings = json.dumps(gen, sort_keys=True)
+        if os.path.exists(stamp):
+            with open(stamp) as f:
+                if f.read() != settings:
+                    raise ValueError(f"{parts} holds an interrupted build with other settings; "
+                                     "remove it or rerun with the same arguments")
+        else:
+            with open(stamp, "w") as f:
+                f.write(settings)
+        chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
+        todo = [i for i in range(len(chunks)) if not os.path.exists(os.path.join(parts, f"chunk_{i:06d}.npz"))]
+        if _stop_after is not None:
+            todo = todo[:_stop_after]
+        own = executor is None
+        if own:
+            from concurrent.futures import ProcessPoolExecutor
+
+            executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+        bar = tqdm(total=len(items), initial=sum(len(chunks[i]) for i in range(len(chunks)) if i not in todo),
+                   desc="library", unit="grain", disable=(progress is False) or (progress is None and not _isatty()))
+        try:
+            futs = {i: executor.submit(_work_chunk, chunks[i], rp_d, cp_d) for i in todo}
+            for i in todo:
+                recs, rej = futs[i].result()
+                _save_part(os.path.join(parts, f"chunk_{i:06d}.npz"), recs, rej)
+                bar.update(len(chunks[i]))
+        finally:
+            bar.close()
+            if own:
+                executor.shutdown()
+        if _stop_after is not None and any(not os.path.exists(os.path.join(parts, f"chunk_{i:06d}.npz"))
+                                           for i in range(len(chunks))):
+            return None  # interrupted on purpose (tests)
+        _assemble(path, [os.path.join(parts, f"chunk_{i:06d}.npz") for i in range(len(chunks))], pre_rej, gen)
+        shutil.rmtree(parts, ignore_errors=True)
+        return cls.open(path)
+
+    # ---------------------------------------------------------------- read
+    def __init__(self, path, f):
+        self.path, self._f = path, f
+        self.RL = f["RL"][()]
+        self.SL = f["SL"][()]
+        self.id = f["id"][()]
+        self.R = f["R"][()]
+        self.S = f["S"][()]
+        self.n_c = f["n_c"][()]
+        self.offset = f["circle_offset"][()]
+        self._count = f["map/count"][()]
+        self._start = f["map/start"][()]
+        self.attrs = dict(f.attrs)
+        self._sources = list(f["sources"].asstr()[()])
+
+    @classmethod
+    def open(cls, path):
+        """Open a library read-only; a wrong, truncated or corrupt file is a clear ValueError."""
+        import h5py
+
+        path = os.fspath(path)
+        if not os.path.exists(path):
+            raise FileNotFoundError(f"{path}: no such library file")
+        try:
+            f = h5py.File(path, "r")
+        except OSError as e:
+            raise ValueError(f"{path}: not a readable HDF5 file (truncated or corrupt: {e})") from None
+        try:
+            fmt = f.attrs.get("format")
+            if fmt != FORMAT:
+                raise ValueError(f"{path}: not a clumpcore library (format attribute {fmt!r})")
+            ver = int(f.attrs.get("format_version", -1))
+            if ver != FORMAT_VERSION:
+                raise ValueError(f"{path}: library format_version {ver} is not supported "
+                                 f"(this clumpcore reads version {FORMAT_VERSION})")
+            for name in _PER_CLUMP + ("circle_offset", "xy", "r", "is_corner", "map/count", "map/start", "source", "sources"):
+                if name not in f:
+                    raise ValueError(f"{path}: library is missing dataset {name!r} (corrupt file)")
+            lib = cls(path, f)
+        except ValueError:
+            f.close()
+            raise
+        except (OSError, KeyError) as e:
+            f.close()
+            raise ValueError(f"{path}: library file is corrupt ({e})") from None
+        n = len(lib.RL)
+        if lib.offset.shape != (n + 1,) or int(lib._count.sum()) != n:
+            f.close()
+            raise ValueError(f"{path}: library tables are inconsistent (corrupt file)")
+        return lib
+
+    def close(self):
+        self._f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __len__(self):
+        return len(self.RL)
+
+    def keys(self):
+        return [key_of(a, b, c) for a, b, c in zip(self.RL, self.SL, self.id)]
+
+    def counts(self) -> np.ndarray:
+        """(101, 101) number of clumps per (RL, SL)."""
+        return self._count.copy()
+
+    def _slice(self, rl, sl):
+        if not (0 <= rl <= 100 and 0 <= sl <= 100):
+            raise ValueError(f"map location ({rl}, {sl}) is outside 0..100")
+        s = int(self._start[rl, sl])
+        return s, s + int(self._count[rl, sl])
+
+    def index(self, key: str) -> int:
+        try:
+            rl, sl, i = (int(v) for v in key.split("_"))
+        except ValueError:
+            raise ValueError(f"bad library key {key!r}: expected 'RL_SL_id'") from None
+        a, b = self._slice(rl, sl)
+        if not 1 <= i <= b - a:
+            raise KeyError(f"no clump {key!r} in {self.path}")
+        return a + i - 1
+
+    def record(self, k: int) -> LibraryClump:
+        f = self._f
+        a, b = int(self.offset[k]), int(self.offset[k + 1])
+        xy = f["xy"][a:b] * QUANTUM
+        r = f["r"][a:b] * QUANTUM
+        src = self._sources[int(f["source"][k])]
+        return LibraryClump(key=key_of(self.RL[k], self.SL[k], self.id[k]), R=float(self.R[k]), S=float(self.S[k]),
+                            d_px=float(f["d_px"][k]), n_c=int(self.n_c[k]), circles=np.column_stack([xy, r]),
+                            is_corner=f["is_corner"][a:b].astype(bool), area=float(f["area"][k]),
+                            clump_area=float(f["clump_area"][k]), inertia=float(f["inertia"][k]),
+                            source=src, label=int(f["label"][k]))
+
+    def get(self, key: str) -> LibraryClump:
+        return self.record(self.index(key))
+
+    def at(self, rl: int, sl: int) -> list:
+        """Keys stored at one map location (O(1) lookup)."""
+        a, b = self._slice(int(rl), int(sl))
+        return [key_of(rl, sl, i) for i in range(1, b - a + 1)]
+
+    def rect(self, r_min, r_max, s_min, s_max) -> np.ndarray:
+        """Record indices with r_min <= R <= r_max and s_min <= S <= s_max."""
+        return np.nonzero((self.R >= r_min) & (self.R <= r_max) & (self.S >= s_min) & (self.S <= s_max))[0]
+
+    def nearest(self, rl: int, sl: int) -> tuple:
+        """Nearest occupied map location to (rl, sl) (Euclidean in index units)."""
+        occ = np.argwhere(self._count > 0)
+        if not len(occ):
+            raise ValueError(f"{self.path}: library is empty")
+        d = ((occ - [rl, sl]) ** 2).sum(1)
+        return tuple(int(v) for v in occ[int(np.argmin(d))])
+
+    def iter_blocks(self, size: int = 4096):
+        """Yield (start, records) blocks without loading the whole file."""
+        for a in range(0, len(self), size):
+            yield a, [self.record(k) for k in range(a, min(a + size, len(self)))]
+
+    def load_geometry(self):
+        """All circles at once: (xy, r, is_corner, circle_offset)."""
+        f = self._f
+        return f["xy"][()] * QUANTUM, f["r"][()] * QUANTUM, f["is_corner"][()], self.offset
+
+    def rejected(self) -> list:
+        return [tuple(json.loads(s)) for s in self._f["rejected"].asstr()[()]]
+
+    def coverage(self, r_range=(0.1, 0.9), s_range=(0.2, 1.0)) -> float:
+        """Fraction of map locations in the given R, S ranges that hold at least one clump."""
+        r0, r1 = int(round(100 * r_range[0])), int(round(100 * r_range[1]))
+        s0, s1 = int(round(100 * s_range[0])), int(round(100 * s_range[1]))
+        return float((self._count[r0:r1 + 1, s0:s1 + 1] > 0).mean())
+
+
+def _assemble(path, part_paths, pre_rej, gen):
+    """Concatenate finished chunks, sort by (RL, SL, provenance), write HDF5 atomically."""
+    import h5py
+
+    parts = [_load_part(p) for p in part_paths]
+    R = np.concatenate([p["R"] for p in parts])
+    S = np.concatenate([p["S"] for p in parts])
+    src = np.concatenate([p["source"] for p in parts]).astype(str)
+    lab = np.concatenate([p["label"] for p in parts])
+    n_c = np.concatenate([np.diff(p["offset"]) for p in parts])
+    circles = np.concatenate([p["circles"] for p in parts]) if parts else np.zeros((0, 3))
+    corner = np.concatenate([p["is_corner"] for p in parts])
+    off_all = np.concatenate([[0], np.cumsum(n_c)])
+    RL = np.rint(100 * R).astype(np.int16)
+    SL = np.rint(100 * S).astype(np.int16)
+    order = np.lexsort((lab, src, SL, RL))
+    # ids count from 1 within each location, in sorted order
+    ids = np.zeros(len(order), np.int32)
+    count = np.zeros((101, 101), np.int64)
+    for j, k in enumerate(order):
+        count[RL[k], SL[k]] += 1
+        ids[j] = count[RL[k], SL[k]]
+    start = np.zeros((101, 101), np.int64)
+    flat = count.ravel()
+    start.ravel()[:] = np.concatenate([[0], np.cumsum(flat)[:-1]])
+    # circles in sorted order
+    seg = [circles[off_all[k]:off_all[k + 1]] for k in order]
+    segc = [corner[off_all[k]:off_all[k + 1]] for k in order]
+    n_sorted = n_c[order]
+    off = np.concatenate([[0], np.cumsum(n_sorted)]).astype(np.int64)
+    cs = np.concatenate(seg) if seg else np.zeros((0, 3))
+    rej = list(pre_rej) + [tuple(json.loads(s)) for p in parts for s in p["rejected"]]
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".h5")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            from . import __version__
+
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            f.attrs["generator"] = f"clumpcore {__version__}"
+            f.attrs["parameters"] = json.dumps(gen, sort_keys=True)
+            z = dict(compression="gzip", compression_opts=4, shuffle=True, chunks=True)
+            cat = lambda name: np.concatenate([p[name] for p in parts])[order]  # noqa: E731
+            f.create_dataset("RL", data=RL[order], **z)
+            f.create_dataset("SL", data=SL[order], **z)
+            f.create_dataset("id", data=ids, **z)
+            f.create_dataset("R", data=R[order], **z)
+            f.create_dataset("S", data=S[order], **z)
+            for name in ("d_px", "area", "clump_area", "inertia"):
+                f.create_dataset(name, data=cat(name), **z)
+            f.create_dataset("n_c", data=n_sorted.astype(np.int32), **z)
+            f.create_dataset("circle_offset", data=off, **z)
+            # provenance: a table of distinct sources and an index into it per clump
+            names, inv = np.unique(src[order], return_inverse=True)
+            f.create_dataset("sources", data=names.astype(object), dtype=h5py.string_dtype())
+            f.create_dataset("source", data=inv.astype(np.int32), **z)
+            f.create_dataset("label", data=lab[order].astype(np.int64), **z)
+            f.create_dataset("bbox", data=np.concatenate([p["bbox"] for p in parts])[order], **z)
+            if len(cs) and np.abs(cs).max() >= 32767 * QUANTUM:
+                raise ValueError("a clump reaches beyond 2 d from its centroid; cannot store it")
+            f.create_dataset("xy", data=np.rint(cs[:, :2] / QUANTUM).astype(np.int16), **z)
+            f.create_dataset("r", data=np.rint(cs[:, 2] / QUANTUM).astype(np.int16), **z)
+            f["xy"].attrs["quantum"] = QUANTUM
+            f["r"].attrs["quantum"] = QUANTUM
+            f.create_dataset("is_corner", data=(np.concatenate(segc) if segc else np.zeros(0, bool)), **z)
+            f.create_dataset("map/count", data=count.astype(np.int32), **z)
+            f.create_dataset("map/start", data=start, **z)
+            f.create_dataset("rejected", data=np.array([json.dumps(list(map(str, r))) for r in rej], dtype=object),
+                             dtype=h5py.string_dtype())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _isatty() -> bool:
+    import sys
+
+    return hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
