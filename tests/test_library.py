@@ -168,3 +168,21 @@ def test_same_seed_same_recipes():
     b = sy.random_specs(20, seed=5)
     assert a == b
     assert np.array_equal(a[3].mask(), b[3].mask())
+
+
+def test_targeted_pass_and_cli(tmp_path, capsys):
+    from clumpcore import cli
+
+    p = tmp_path / "t.h5"
+    assert cli.main(["library", "build", str(p), "--synthetic", "12", "--targeted", "12", "--seed", "4",
+                     "--chunk", "6"]) == 0
+    with ClumpLibrary.open(p) as lib:
+        assert len(lib) + len(lib.rejected()) == 24
+    capsys.readouterr()
+    assert cli.main(["library", "info", str(p)]) == 0
+    info = capsys.readouterr().out
+    assert '"clumps":' in info
+    assert cli.main(["library", "plot", str(p), "--out", str(tmp_path / "pl")]) == 0
+    for name in ("library_map.png", "library_histograms.png", "library_gallery.png"):
+        assert (tmp_path / "pl" / name).stat().st_size > 2000
+    assert cli.main(["library", "info", str(tmp_path / "missing.h5")]) == 2

@@ -142,6 +142,52 @@ def cmd_clump(a) -> int:
     return 0
 
 
+def default_data_dir():
+    """../shared/data/grains beside the checkout, when present (the real grains)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    for up in (3, 4):
+        d = os.path.join(here, *[".."] * up, "shared", "data", "grains")
+        if os.path.isdir(d):
+            return os.path.normpath(d)
+    return None
+
+
+def cmd_library(a) -> int:
+    from .library import ClumpLibrary
+    from .plots import plot_library_gallery, plot_library_histograms, plot_library_map
+
+    if a.action == "build":
+        sources = a.sources
+        if a.default:
+            d = default_data_dir()
+            sources = [d] if d else []
+            print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
+                  f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
+        lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
+                                 seed=a.seed, ar=a.ar, chunk=a.chunk)
+        print(json.dumps({"path": a.path, "clumps": len(lib), "rejected": len(lib.rejected()),
+                          "coverage_R0.1-0.9_S0.2-1.0": round(lib.coverage(), 4),
+                          "bytes": os.path.getsize(a.path)}))
+        return 0
+    lib = ClumpLibrary.open(a.path)
+    if a.action == "info":
+        n_c = lib.n_c
+        print(json.dumps({"path": a.path, "clumps": len(lib), "locations": int((lib.counts() > 0).sum()),
+                          "coverage_R0.1-0.9_S0.2-1.0": round(lib.coverage(), 4),
+                          "n_c_median": float(np.median(n_c)) if len(n_c) else None,
+                          "R_range": [float(lib.R.min()), float(lib.R.max())] if len(lib) else None,
+                          "S_range": [float(lib.S.min()), float(lib.S.max())] if len(lib) else None,
+                          "rejected": len(lib.rejected()), "format_version": int(lib.attrs["format_version"]),
+                          "created": str(lib.attrs["created"])}))
+        return 0
+    os.makedirs(a.out, exist_ok=True)
+    plot_library_map(lib, os.path.join(a.out, "library_map.png"))
+    plot_library_histograms(lib, os.path.join(a.out, "library_histograms.png"))
+    plot_library_gallery(lib, os.path.join(a.out, "library_gallery.png"))
+    print(f"wrote library_map.png, library_histograms.png, library_gallery.png to {a.out}/")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clumpcore", description="soil grain images to DEM clumps")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -163,6 +209,24 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
     c.set_defaults(func=cmd_clump)
+    lb = sub.add_parser("library", help="build, inspect or draw a clump library (HDF5)")
+    lsub = lb.add_subparsers(dest="action", required=True)
+    b = lsub.add_parser("build", help="build a library (resumable: rerun after an interruption)")
+    b.add_argument("path")
+    b.add_argument("sources", nargs="*", help="real grain files or folders")
+    b.add_argument("--synthetic", type=int, default=0, help="random synthetic grains")
+    b.add_argument("--targeted", type=int, default=0, help="more synthetic grains aimed at empty map cells")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--ar", type=float, default=0.995)
+    b.add_argument("--chunk", type=int, default=64)
+    b.add_argument("--default", action="store_true",
+                   help="the default library: the real grains of ../shared/data/grains when present")
+    i = lsub.add_parser("info")
+    i.add_argument("path")
+    pl = lsub.add_parser("plot")
+    pl.add_argument("path")
+    pl.add_argument("--out", default="out/library")
+    lb.set_defaults(func=cmd_library)
     d = sub.add_parser("demo", help="measure the built-in example grains (main job, defaults)")
     d.add_argument("--out", default="out/demo")
     d.set_defaults(func=cmd_demo)
@@ -173,7 +237,7 @@ def main(argv=None) -> int:
     a = build_parser().parse_args(argv)
     try:
         return a.func(a)
-    except (ValueError, FileNotFoundError, RuntimeError) as e:
+    except (ValueError, FileNotFoundError, RuntimeError, KeyError) as e:
         print(f"clumpcore {a.cmd}: error: {e}", file=sys.stderr)
         return 2
 

@@ -83,6 +83,8 @@ def _work_one(item, rp, cp):
         else:
             outline, source, label, bbox = payload["outline"], payload["source"], payload["label"], payload["bbox"]
         c = _core.make_clump(outline, cp, rp)
+        if np.abs(c["circles"]).max() >= 32767 * QUANTUM:
+            return None, "clump reaches beyond 2 d from its centroid (outside the stored range)"
         if not np.isfinite(c["R"]):
             return None, "roundness undefined (no corner circle could be fitted)"
         rec = dict(R=c["R"], S=c["S"], d_px=c["scale"], area=c["grain_area"], clump_area=c["clump_area"],
@@ -161,14 +163,19 @@ class ClumpLibrary:
     @classmethod
     def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
-              diameter_px: int = 128, roundness=None, _stop_after: int | None = None):
+              diameter_px: int = 128, roundness=None, targeted: int = 0,
+              _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
 
         ``executor``: a ``concurrent.futures``-style executor (``submit`` returning futures
         with ``result()``); default: a process pool on all cores. Finished chunks are kept in
         ``<path>.parts/`` until the library is complete, so rerunning an interrupted build
-        continues where it stopped and gives the same file."""
+        continues where it stopped and gives the same file.
+
+        ``targeted``: that many more synthetic grains aimed at the least filled map locations
+        of R 0.1-0.9, S 0.2-1.0 after the first pass (their measured R and S still decide
+        where they are filed)."""
         from tqdm.auto import tqdm
 
         path = os.fspath(path)
@@ -182,7 +189,7 @@ class ClumpLibrary:
             raise ValueError("nothing to build: no readable grain in the sources and synthetic = 0")
         gen = {"roundness": rp_d, "clump": cp_d, "sources": [os.fspath(s) for s in (sources if not isinstance(sources, (str, os.PathLike)) else [sources])],
                "synthetic": int(synthetic), "seed": int(seed), "min_area": min_area, "diameter_px": diameter_px,
-               "chunk": int(chunk)}
+               "chunk": int(chunk), "targeted": int(targeted)}
         parts = path + ".parts"
         os.makedirs(parts, exist_ok=True)
         # a parts folder from a build with other settings must not be mixed in
@@ -197,30 +204,51 @@ class ClumpLibrary:
             with open(stamp, "w") as f:
                 f.write(settings)
         chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
-        todo = [i for i in range(len(chunks)) if not os.path.exists(os.path.join(parts, f"chunk_{i:06d}.npz"))]
-        if _stop_after is not None:
-            todo = todo[:_stop_after]
+        part = lambda i: os.path.join(parts, f"chunk_{i:06d}.npz")  # noqa: E731
         own = executor is None
         if own:
             from concurrent.futures import ProcessPoolExecutor
 
             executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
-        bar = tqdm(total=len(items), initial=sum(len(chunks[i]) for i in range(len(chunks)) if i not in todo),
-                   desc="library", unit="grain", disable=(progress is False) or (progress is None and not _isatty()))
-        try:
-            futs = {i: executor.submit(_work_chunk, chunks[i], rp_d, cp_d) for i in todo}
+        budget = [_stop_after]
+        bar = tqdm(total=len(items) + targeted, desc="library", unit="grain",
+                   disable=(progress is False) or (progress is None and not _isatty()))
+
+        def run(first, cs):
+            """Process chunks first.. first+len(cs)-1 that have no part file yet."""
+            todo = [i for i in range(len(cs)) if not os.path.exists(part(first + i))]
+            bar.update(sum(len(cs[i]) for i in range(len(cs)) if i not in todo))
+            if budget[0] is not None:
+                todo, budget[0] = todo[:budget[0]], max(0, budget[0] - len(todo))
+            futs = {i: executor.submit(_work_chunk, cs[i], rp_d, cp_d) for i in todo}
             for i in todo:
                 recs, rej = futs[i].result()
-                _save_part(os.path.join(parts, f"chunk_{i:06d}.npz"), recs, rej)
-                bar.update(len(chunks[i]))
+                _save_part(part(first + i), recs, rej)
+                bar.update(len(cs[i]))
+            return all(os.path.exists(part(first + i)) for i in range(len(cs)))
+
+        try:
+            complete = run(0, chunks)
+            if complete and targeted:
+                # second pass, aimed at the emptiest locations of the first pass (deterministic)
+                count = np.zeros((101, 101), int)
+                for i in range(len(chunks)):
+                    p = _load_part(part(i))
+                    np.add.at(count, (np.rint(100 * p["R"]).astype(int), np.rint(100 * p["S"]).astype(int)), 1)
+                cells = [(c[0] / 100, c[1] / 100) for c in np.argwhere(np.ones((81, 81), bool)) + [10, 20]]
+                cells.sort(key=lambda c: (count[int(round(100 * c[0])), int(round(100 * c[1]))], c))
+                more = [("synthetic", asdict(sp)) for sp in
+                        random_specs(targeted, seed=seed + 1, target=cells[:max(1, targeted)], diameter_px=diameter_px)]
+                chunks2 = [more[i:i + chunk] for i in range(0, len(more), chunk)]
+                complete = run(len(chunks), chunks2)
+                chunks = chunks + chunks2
         finally:
             bar.close()
             if own:
                 executor.shutdown()
-        if _stop_after is not None and any(not os.path.exists(os.path.join(parts, f"chunk_{i:06d}.npz"))
-                                           for i in range(len(chunks))):
+        if not complete:
             return None  # interrupted on purpose (tests)
-        _assemble(path, [os.path.join(parts, f"chunk_{i:06d}.npz") for i in range(len(chunks))], pre_rej, gen)
+        _assemble(path, [part(i) for i in range(len(chunks))], pre_rej, gen)
         shutil.rmtree(parts, ignore_errors=True)
         return cls.open(path)
 

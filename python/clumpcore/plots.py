@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_measurement", "plot_distribution", "plot_clump"]
+__all__ = ["plot_measurement", "plot_distribution", "plot_clump", "plot_library_map",
+           "plot_library_histograms", "plot_library_gallery"]
 
 
 def _figure(figsize=(4.5, 4.5)):
@@ -91,6 +92,65 @@ def plot_clump(clump, path, outline: np.ndarray | None = None, title: str | None
                  f"grain R={clump.R_grain:.2f} S={clump.S_grain:.2f}  clump R={clump.R:.2f} S={clump.S:.2f}",
                  fontsize=8)
     ax.set_xticks([]), ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_library_map(lib, path) -> None:
+    """Clumps per (RL, SL) location (like the paper's Fig. 4)."""
+    plt, fig = _figure((5.2, 4.5))
+    ax = fig.add_subplot(111)
+    c = lib.counts().astype(float)
+    c[c == 0] = np.nan
+    im = ax.imshow(c.T, origin="lower", extent=(-0.5, 100.5, -0.5, 100.5), cmap="viridis")
+    fig.colorbar(im, ax=ax, label="clumps per location")
+    ax.set_xlabel("RL = round(100 R)"), ax.set_ylabel("SL = round(100 S)")
+    ax.set_title(f"{len(lib)} clumps, {int((lib.counts() > 0).sum())} locations occupied", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_library_histograms(lib, path) -> None:
+    """Histograms of RL and SL (like the paper's Fig. 5)."""
+    plt, fig = _figure((8, 3))
+    axs = fig.subplots(1, 2)
+    axs[0].hist(lib.RL, bins=np.arange(-0.5, 101.5, 2), color="tab:red")
+    axs[0].set_xlabel("RL")
+    axs[1].hist(lib.SL, bins=np.arange(-0.5, 101.5, 2), color="tab:blue")
+    axs[1].set_xlabel("SL")
+    for a in axs:
+        a.set_ylabel("clumps")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_library_gallery(lib, path, keys=None, n: int = 12) -> None:
+    """Selected clumps with their R, S and n_c (like the paper's Fig. 3). By default the clumps
+    nearest to an even spread of R at three sphericities."""
+    import matplotlib.patches as mp
+
+    if keys is None:
+        keys = []
+        for s in (0.45, 0.7, 0.95):
+            for r in np.linspace(0.15, 0.85, n // 3):
+                k = lib.at(*lib.nearest(int(round(100 * r)), int(round(100 * s))))[0]
+                if k not in keys:
+                    keys.append(k)
+    cols = min(len(keys), n // 3 if n >= 3 else 1) or 1
+    rows = int(np.ceil(len(keys) / cols))
+    plt, fig = _figure((2.0 * cols, 2.1 * rows))
+    for i, k in enumerate(keys):
+        c = lib.get(k)
+        ax = fig.add_subplot(rows, cols, i + 1)
+        for (x, y, r), corner in zip(c.circles, c.is_corner):
+            ax.add_patch(mp.Circle((x, y), r, lw=0.5, fill=True, alpha=0.5,
+                                   color="tab:red" if corner else "tab:blue"))
+        ax.set_xlim(-1.1, 1.1), ax.set_ylim(-1.1, 1.1), ax.set_aspect("equal")
+        ax.set_xticks([]), ax.set_yticks([])
+        ax.set_title(f"{k}\nR={c.R:.2f} S={c.S:.2f} n={c.n_c}", fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
