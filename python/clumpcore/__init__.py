@@ -2,12 +2,13 @@
 
 Stages (see DESIGN.md): grain images -> shape measurement -> clumps -> library -> specimen ->
 DEM. Implemented so far: reading grains, measuring their size, sphericity and roundness, and
-turning them into corner-preserving clumps.
+turning them into corner-preserving clumps, and clump libraries.
 """
 from ._core import InputError, ComputeError  # noqa: F401
 from .image import Grain, GrainSet, read_grains, grains_from_mask
 from .shape import Measurement, RoundnessParams, measure, measure_many, params
 from .clump import Clump, make_clump, clump_params
+from .library import ClumpLibrary
 from . import synthetic
 
 __version__ = "0.1.0"
@@ -15,6 +16,6 @@ __version__ = "0.1.0"
 __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask",
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
-    "Clump", "make_clump", "clump_params",
+    "Clump", "make_clump", "clump_params", "ClumpLibrary",
     "synthetic", "InputError", "ComputeError", "__version__",
 ]

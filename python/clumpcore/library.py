@@ -254,18 +254,36 @@ class ClumpLibrary:
 
     # ---------------------------------------------------------------- read
     def __init__(self, path, f):
+        # opening reads only the two 101 x 101 maps; per-clump columns load on first use, so
+        # open + one location query stays well under a millisecond at 100,000 clumps
         self.path, self._f = path, f
-        self.RL = f["RL"][()]
-        self.SL = f["SL"][()]
-        self.id = f["id"][()]
-        self.R = f["R"][()]
-        self.S = f["S"][()]
-        self.n_c = f["n_c"][()]
-        self.offset = f["circle_offset"][()]
         self._count = f["map/count"][()]
         self._start = f["map/start"][()]
-        self.attrs = dict(f.attrs)
-        self._sources = list(f["sources"].asstr()[()])
+        self._cache = {}
+
+    @property
+    def attrs(self) -> dict:
+        """Root attributes: format, format_version, created, generator, parameters (JSON)."""
+        return dict(self._f.attrs)
+
+    def _column(self, name):
+        if name not in self._cache:
+            self._cache[name] = self._f[name][()]
+        return self._cache[name]
+
+    RL = property(lambda self: self._column("RL"))
+    SL = property(lambda self: self._column("SL"))
+    id = property(lambda self: self._column("id"))
+    R = property(lambda self: self._column("R"))
+    S = property(lambda self: self._column("S"))
+    n_c = property(lambda self: self._column("n_c"))
+    offset = property(lambda self: self._column("circle_offset"))
+
+    @property
+    def _sources(self):
+        if "sources" not in self._cache:
+            self._cache["sources"] = list(self._f["sources"].asstr()[()])
+        return self._cache["sources"]
 
     @classmethod
     def open(cls, path):
@@ -287,8 +305,9 @@ class ClumpLibrary:
             if ver != FORMAT_VERSION:
                 raise ValueError(f"{path}: library format_version {ver} is not supported "
                                  f"(this clumpcore reads version {FORMAT_VERSION})")
+            have = set(f.keys()) | {f"map/{k}" for k in (f["map"].keys() if "map" in f else ())}
             for name in _PER_CLUMP + ("circle_offset", "xy", "r", "is_corner", "map/count", "map/start", "source", "sources"):
-                if name not in f:
+                if name not in have:
                     raise ValueError(f"{path}: library is missing dataset {name!r} (corrupt file)")
             lib = cls(path, f)
         except ValueError:
@@ -297,8 +316,8 @@ class ClumpLibrary:
         except (OSError, KeyError) as e:
             f.close()
             raise ValueError(f"{path}: library file is corrupt ({e})") from None
-        n = len(lib.RL)
-        if lib.offset.shape != (n + 1,) or int(lib._count.sum()) != n:
+        n = f["RL"].shape[0]
+        if f["circle_offset"].shape != (n + 1,) or int(lib._count.sum()) != n:
             f.close()
             raise ValueError(f"{path}: library tables are inconsistent (corrupt file)")
         return lib
@@ -313,7 +332,7 @@ class ClumpLibrary:
         self.close()
 
     def __len__(self):
-        return len(self.RL)
+        return int(self._f["RL"].shape[0])
 
     def keys(self):
         return [key_of(a, b, c) for a, b, c in zip(self.RL, self.SL, self.id)]
@@ -340,12 +359,12 @@ class ClumpLibrary:
 
     def record(self, k: int) -> LibraryClump:
         f = self._f
-        a, b = int(self.offset[k]), int(self.offset[k + 1])
+        a, b = (int(v) for v in f["circle_offset"][k:k + 2])
         xy = f["xy"][a:b] * QUANTUM
         r = f["r"][a:b] * QUANTUM
         src = self._sources[int(f["source"][k])]
-        return LibraryClump(key=key_of(self.RL[k], self.SL[k], self.id[k]), R=float(self.R[k]), S=float(self.S[k]),
-                            d_px=float(f["d_px"][k]), n_c=int(self.n_c[k]), circles=np.column_stack([xy, r]),
+        return LibraryClump(key=key_of(f["RL"][k], f["SL"][k], f["id"][k]), R=float(f["R"][k]), S=float(f["S"][k]),
+                            d_px=float(f["d_px"][k]), n_c=b - a, circles=np.column_stack([xy, r]),
                             is_corner=f["is_corner"][a:b].astype(bool), area=float(f["area"][k]),
                             clump_area=float(f["clump_area"][k]), inertia=float(f["inertia"][k]),
                             source=src, label=int(f["label"][k]))
@@ -434,7 +453,14 @@ def _assemble(path, part_paths, pre_rej, gen):
             f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
             f.attrs["generator"] = f"clumpcore {__version__}"
             f.attrs["parameters"] = json.dumps(gen, sort_keys=True)
-            z = dict(compression="gzip", compression_opts=4, shuffle=True, chunks=True)
+            # small chunks: reading one clump decompresses a few KB per column, not megabytes
+            n_rec, n_circ = len(order), len(cs)
+            zc = dict(compression="gzip", compression_opts=4, shuffle=True)
+            z = dict(zc, chunks=(max(1, min(n_rec, 2048)),))
+            zx = dict(zc, chunks=(max(1, min(n_circ, 8192)),))
+            if n_rec == 0 or n_circ == 0:   # an empty library (every grain rejected): no chunks
+                raise ValueError("no grain could be filed; see the rejected reasons: "
+                                 + "; ".join(f"{r[0]}#{r[1]}: {r[2]}" for r in rej[:5]))
             cat = lambda name: np.concatenate([p[name] for p in parts])[order]  # noqa: E731
             f.create_dataset("RL", data=RL[order], **z)
             f.create_dataset("SL", data=SL[order], **z)
@@ -444,22 +470,25 @@ def _assemble(path, part_paths, pre_rej, gen):
             for name in ("d_px", "area", "clump_area", "inertia"):
                 f.create_dataset(name, data=cat(name), **z)
             f.create_dataset("n_c", data=n_sorted.astype(np.int32), **z)
-            f.create_dataset("circle_offset", data=off, **z)
+            f.create_dataset("circle_offset", data=off, compression="gzip", shuffle=True,
+                             chunks=(max(1, min(n_rec + 1, 2048)),))
             # provenance: a table of distinct sources and an index into it per clump
             names, inv = np.unique(src[order], return_inverse=True)
             f.create_dataset("sources", data=names.astype(object), dtype=h5py.string_dtype())
             f.create_dataset("source", data=inv.astype(np.int32), **z)
             f.create_dataset("label", data=lab[order].astype(np.int64), **z)
-            f.create_dataset("bbox", data=np.concatenate([p["bbox"] for p in parts])[order], **z)
+            f.create_dataset("bbox", data=np.concatenate([p["bbox"] for p in parts])[order].reshape(-1, 4),
+                             compression="gzip", chunks=(max(1, min(n_rec, 2048)), 4))
             if len(cs) and np.abs(cs).max() >= 32767 * QUANTUM:
                 raise ValueError("a clump reaches beyond 2 d from its centroid; cannot store it")
-            f.create_dataset("xy", data=np.rint(cs[:, :2] / QUANTUM).astype(np.int16), **z)
-            f.create_dataset("r", data=np.rint(cs[:, 2] / QUANTUM).astype(np.int16), **z)
+            f.create_dataset("xy", data=np.rint(cs[:, :2] / QUANTUM).astype(np.int16).reshape(-1, 2),
+                             compression="gzip", shuffle=True, chunks=(max(1, min(n_circ, 8192)), 2))
+            f.create_dataset("r", data=np.rint(cs[:, 2] / QUANTUM).astype(np.int16), **zx)
             f["xy"].attrs["quantum"] = QUANTUM
             f["r"].attrs["quantum"] = QUANTUM
-            f.create_dataset("is_corner", data=(np.concatenate(segc) if segc else np.zeros(0, bool)), **z)
-            f.create_dataset("map/count", data=count.astype(np.int32), **z)
-            f.create_dataset("map/start", data=start, **z)
+            f.create_dataset("is_corner", data=(np.concatenate(segc) if segc else np.zeros(0, bool)), **zx)
+            f.create_dataset("map/count", data=count.astype(np.int32))   # read at every open:
+            f.create_dataset("map/start", data=start)                    # left uncompressed
             f.create_dataset("rejected", data=np.array([json.dumps(list(map(str, r))) for r in rej], dtype=object),
                              dtype=h5py.string_dtype())
         os.replace(tmp, path)
