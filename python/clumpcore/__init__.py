@@ -2,13 +2,16 @@
 
 Stages (see DESIGN.md): grain images -> shape measurement -> clumps -> library -> specimen ->
 DEM. Implemented so far: reading grains, measuring their size, sphericity and roundness, and
-turning them into corner-preserving clumps, and clump libraries.
+turning them into corner-preserving clumps, clump libraries, and virtual specimens.
 """
 from ._core import InputError, ComputeError  # noqa: F401
 from .image import Grain, GrainSet, read_grains, grains_from_mask
 from .shape import Measurement, RoundnessParams, measure, measure_many, params
 from .clump import Clump, make_clump, clump_params
 from .library import ClumpLibrary
+from .psd import RosinRammler, TabulatedPSD, fractions
+from .sampling import ShapeDistribution
+from .specimen import Specimen, make_specimen, PRESETS
 from . import synthetic
 
 __version__ = "0.1.0"
@@ -17,5 +20,6 @@ __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask",
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
     "Clump", "make_clump", "clump_params", "ClumpLibrary",
+    "RosinRammler", "TabulatedPSD", "fractions", "ShapeDistribution", "Specimen", "make_specimen", "PRESETS",
     "synthetic", "InputError", "ComputeError", "__version__",
 ]

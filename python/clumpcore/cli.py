@@ -188,6 +188,33 @@ def cmd_library(a) -> int:
     return 0
 
 
+def cmd_specimen(a) -> int:
+    from .library import ClumpLibrary
+    from .plots import plot_specimen
+    from .psd import RosinRammler
+    from .sampling import ShapeDistribution
+    from .specimen import compare, make_specimen, preset
+
+    psd, shape, extra = preset(a.preset) if a.preset else (None, None, {})
+    if a.D is not None or a.lam is not None:
+        if a.D is None or a.lam is None:
+            raise ValueError("give both --D and --lam (or a --preset)")
+        psd = RosinRammler(a.D, a.lam)
+    if psd is None:
+        raise ValueError("give a --preset or --D and --lam for the size distribution")
+    if a.mean is not None:
+        shape = ShapeDistribution(tuple(a.mean), ((a.cov[0], a.cov[1]), (a.cov[1], a.cov[2])))
+    lib = ClumpLibrary.open(a.library) if shape is not None else None
+    spec = make_specimen(lib, psd, shape, vessel_mm=(a.width_mm, a.height_mm), porosity=a.porosity,
+                         seed=a.seed, d_cut_mm=a.d_cut_mm if a.d_cut_mm is not None else extra.get("d_cut_mm"))
+    spec.save(a.out)
+    if a.plot:
+        plot_specimen(spec, psd, shape, a.plot)
+    print(json.dumps({"out": a.out, "N": spec.N, **compare(spec, psd, shape),
+                      **{k: v for k, v in spec.info.items() if k in ("empty_mass", "empty_policy", "dropped_fines_fraction")}}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clumpcore", description="soil grain images to DEM clumps")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -227,6 +254,21 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("path")
     pl.add_argument("--out", default="out/library")
     lb.set_defaults(func=cmd_library)
+    sp = sub.add_parser("specimen", help="draw a virtual specimen from a library")
+    sp.add_argument("library", nargs="?", help="clump library (not needed for discs)")
+    sp.add_argument("--preset", choices=["IB", "30A", "CG", "LB", "IIA", "GB", "WGLB"])
+    sp.add_argument("--D", type=float, help="Rosin-Rammler D (mm)")
+    sp.add_argument("--lam", type=float, help="Rosin-Rammler lambda")
+    sp.add_argument("--mean", type=float, nargs=2, metavar=("R", "S"))
+    sp.add_argument("--cov", type=float, nargs=3, metavar=("RR", "RS", "SS"), default=(0.0193, -0.0019, 0.0293))
+    sp.add_argument("--width-mm", dest="width_mm", type=float, default=100.0)
+    sp.add_argument("--height-mm", dest="height_mm", type=float, default=48.0)
+    sp.add_argument("--porosity", type=float, default=0.2)
+    sp.add_argument("--d-cut-mm", dest="d_cut_mm", type=float)
+    sp.add_argument("--seed", type=int, default=0)
+    sp.add_argument("--out", default="specimen.h5")
+    sp.add_argument("--plot")
+    sp.set_defaults(func=cmd_specimen)
     d = sub.add_parser("demo", help="measure the built-in example grains (main job, defaults)")
     d.add_argument("--out", default="out/demo")
     d.set_defaults(func=cmd_demo)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["plot_measurement", "plot_distribution", "plot_clump", "plot_library_map",
-           "plot_library_histograms", "plot_library_gallery"]
+           "plot_library_histograms", "plot_library_gallery", "plot_specimen"]
 
 
 def _figure(figsize=(4.5, 4.5)):
@@ -151,6 +151,41 @@ def plot_library_gallery(lib, path, keys=None, n: int = 12) -> None:
         ax.set_xlim(-1.1, 1.1), ax.set_ylim(-1.1, 1.1), ax.set_aspect("equal")
         ax.set_xticks([]), ax.set_yticks([])
         ax.set_title(f"{k}\nR={c.R:.2f} S={c.S:.2f} n={c.n_c}", fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
+    """Specimen against its targets (like the paper's Fig. 11: size by volume, R and S by number)
+    and the R-S locations drawn (Fig. 10)."""
+    from .specimen import compare
+
+    ks = compare(spec, psd, shape)
+    plt, fig = _figure((13, 3.2))
+    axs = fig.subplots(1, 4)
+    o = np.argsort(spec.d)
+    axs[0].semilogx(spec.d[o], np.cumsum(spec.area[o]) / spec.area.sum(), label="specimen")
+    dd = np.geomspace(spec.d.min(), spec.d.max(), 200)
+    F = psd.cdf(dd)
+    lo = float(psd.cdf(spec.d.min()))
+    axs[0].semilogx(dd, (F - lo) / (1 - lo), "--", label="target")
+    axs[0].set_xlabel("d (mm)"), axs[0].set_ylabel("passing by volume")
+    axs[0].set_title(f"KS = {ks['ks_size_by_volume']:.3f}", fontsize=8)
+    axs[0].legend(fontsize=7)
+    if shape is not None:
+        w = shape.grid_weights()
+        g = np.arange(101) / 100
+        for ax, name, vals, marg in ((axs[1], "R", spec.R, w.sum(1)), (axs[2], "S", spec.S, w.sum(0))):
+            x = np.sort(vals)
+            ax.plot(x, np.arange(1, len(x) + 1) / len(x), label="specimen")
+            ax.plot(g, np.cumsum(marg), "--", label="target")
+            ax.set_xlabel(name), ax.set_ylabel("cumulative by number")
+            ax.set_title(f"KS = {ks[f'ks_{name}_by_number']:.3f}", fontsize=8)
+        axs[3].scatter(spec.R, spec.S, s=1, alpha=0.3)
+        axs[3].set_xlim(0, 1), axs[3].set_ylim(0, 1)
+        axs[3].set_xlabel("R"), axs[3].set_ylabel("S"), axs[3].set_title("locations drawn", fontsize=8)
+    fig.suptitle(title or f"{spec.N} particles", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -1,0 +1,121 @@
+"""Shape distributions of R and S and drawing library locations from them."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ShapeDistribution", "Draw", "draw_locations"]
+
+_GRID = np.arange(101) / 100.0
+
+
+@dataclass(frozen=True)
+class ShapeDistribution:
+    """2-D Gaussian of (R, S) with mean ``eta`` and covariance ``cov``; or, with ``samples``,
+    the measured pairs themselves (keeps skewed distributions skewed)."""
+
+    mean: tuple = (0.5, 0.7)
+    cov: tuple = ((0.02, 0.0), (0.0, 0.02))
+    samples: tuple | None = None
+
+    def __post_init__(self):
+        if self.samples is None:
+            m = np.asarray(self.mean, float)
+            c = np.asarray(self.cov, float)
+            if m.shape != (2,) or c.shape != (2, 2) or not (np.isfinite(m).all() and np.isfinite(c).all()):
+                raise ValueError("shape distribution needs a mean of 2 values and a 2 x 2 covariance")
+            if not np.allclose(c, c.T) or np.linalg.eigvalsh(c).min() <= 0:
+                raise ValueError(f"covariance must be symmetric positive definite, got {c.tolist()}")
+
+    @classmethod
+    def fit(cls, R, S) -> "ShapeDistribution":
+        R, S = np.asarray(R, float), np.asarray(S, float)
+        ok = np.isfinite(R) & np.isfinite(S)
+        if ok.sum() < 3:
+            raise ValueError("need at least 3 measured (R, S) pairs to fit a shape distribution")
+        x = np.stack([R[ok], S[ok]])
+        return cls(tuple(x.mean(1)), tuple(map(tuple, np.cov(x))))
+
+    @classmethod
+    def empirical(cls, R, S) -> "ShapeDistribution":
+        R, S = np.asarray(R, float), np.asarray(S, float)
+        ok = np.isfinite(R) & np.isfinite(S)
+        if ok.sum() < 1:
+            raise ValueError("no finite (R, S) pair to sample from")
+        return cls(samples=tuple(zip(R[ok].tolist(), S[ok].tolist())))
+
+    def grid_weights(self) -> np.ndarray:
+        """Probability of each (RL, SL) location, 101 x 101, summing to 1 over [0, 1]^2."""
+        if self.samples is not None:
+            w = np.zeros((101, 101))
+            s = np.asarray(self.samples)
+            np.add.at(w, (np.clip(np.rint(100 * s[:, 0]), 0, 100).astype(int),
+                          np.clip(np.rint(100 * s[:, 1]), 0, 100).astype(int)), 1.0)
+            return w / w.sum()
+        m = np.asarray(self.mean)
+        ci = np.linalg.inv(np.asarray(self.cov))
+        r, s = np.meshgrid(_GRID - m[0], _GRID - m[1], indexing="ij")
+        q = ci[0, 0] * r * r + 2 * ci[0, 1] * r * s + ci[1, 1] * s * s
+        w = np.exp(-0.5 * q)
+        return w / w.sum()
+
+
+@dataclass
+class Draw:
+    rl: np.ndarray               # drawn locations, one per particle
+    sl: np.ndarray
+    empty_mass: float            # probability the distribution puts on empty library locations
+    policy: str                  # what was done with it
+    mean_shift: float = 0.0      # probability-weighted move to the nearest clump (R, S units)
+
+
+def draw_locations(counts: np.ndarray, dist: ShapeDistribution, n: int, rng,
+                   empty: str = "nearest", max_shift: float = 0.08) -> Draw:
+    """Draw ``n`` occupied library locations with probability proportional to the distribution.
+
+    Mass on empty locations: ``"nearest"`` moves each empty cell's mass to the nearest occupied
+    location (keeps the shape of the distribution where the library is sparse);
+    ``"renormalize"`` drops it and rescales the rest. The library does not cover the target, and
+    this raises, when the probability-weighted distance from the target's cells to the nearest
+    occupied location exceeds ``max_shift`` (in R and S units; "nearest"), or when (almost) no
+    probability falls on occupied locations ("renormalize")."""
+    counts = np.asarray(counts)
+    occ = counts > 0
+    if not occ.any():
+        raise ValueError("the library is empty")
+    w = dist.grid_weights()
+    empty_mass = float(w[~occ].sum())
+    if 1 - empty_mass < 1e-6 and empty == "renormalize":
+        raise ValueError(f"the library does not cover the target shape distribution: "
+                         f"{100 * empty_mass:.4f} % of its probability falls on empty locations")
+    if empty == "nearest":
+        import cv2
+
+        # nearest occupied location of every cell: a Euclidean distance transform whose labels
+        # name the nearest zero pixel (the occupied cells)
+        src = np.where(occ, 0, 255).astype(np.uint8)
+        dist_px, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE,
+                                                       labelType=cv2.DIST_LABEL_PIXEL)
+        shift = float((w * dist_px).sum()) / 100.0
+        if shift > max_shift:
+            raise ValueError(f"the library does not cover the target shape distribution: its "
+                             f"probability lies on average {shift:.3f} (in R, S) from the nearest "
+                             f"stored clump (limit max_shift = {max_shift}); "
+                             f"{100 * empty_mass:.1f} % of it falls on empty locations")
+        occ_idx = np.argwhere(occ)                      # row-major, the order labels follow
+        zl = lab[occ]                                   # label of each occupied cell
+        where = np.zeros(int(lab.max()) + 1, np.int64)
+        where[zl] = np.arange(len(occ_idx))
+        nn = occ_idx[where[lab.ravel()]]
+        p = np.zeros_like(w)
+        np.add.at(p, (nn[:, 0], nn[:, 1]), w.ravel())
+        policy = "mass on empty locations moved to the nearest occupied location"
+    elif empty == "renormalize":
+        p = np.where(occ, w, 0.0)
+        policy = "mass on empty locations dropped; the rest rescaled"
+    else:
+        raise ValueError(f"unknown empty-location policy {empty!r}: use 'nearest' or 'renormalize'")
+    p = p.ravel() / p.sum()
+    k = rng.choice(p.size, size=int(n), p=p)
+    return Draw(k // 101, k % 101, empty_mass, policy, shift if empty == "nearest" else 0.0)

@@ -1,0 +1,174 @@
+"""Virtual soil specimens: sizes from a PSD, shapes from an (R, S) distribution, clumps from the
+library scaled to their sizes (the paper's steps 1-3)."""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .psd import RosinRammler, fractions
+from .sampling import ShapeDistribution, draw_locations
+
+__all__ = ["Specimen", "make_specimen", "PRESETS", "preset", "compare"]
+
+# Paper's soils: D (mm), lambda, mean R and S (IB also its covariance). Where only means are
+# given, the IB covariance is assumed (stated in `assumed`).
+_IB_COV = ((0.0193, -0.0019), (-0.0019, 0.0293))
+PRESETS = {
+    "IB": dict(D=1.2, lam=2.3, mean=(0.61, 0.72), cov=_IB_COV),
+    "30A": dict(D=0.67, lam=5, mean=(0.15, 0.69), cov=_IB_COV, assumed="covariance of IB"),
+    "CG": dict(D=0.87, lam=5, mean=(0.23, 0.56), cov=_IB_COV, assumed="covariance of IB"),
+    "LB": dict(D=0.80, lam=9, mean=(0.41, 0.76), cov=_IB_COV, assumed="covariance of IB"),
+    "IIA": dict(D=0.90, lam=3, mean=(0.62, 0.72), cov=_IB_COV, assumed="covariance of IB"),
+    "GB": dict(D=1.10, lam=10, mean=(1.0, 1.0), cov=None, discs=True),
+    "WGLB": dict(D=1.40, lam=1, mean=(0.41, 0.76), cov=_IB_COV, d_cut_mm=0.15, assumed="covariance of IB"),
+}
+
+
+def preset(name: str):
+    """(RosinRammler, ShapeDistribution or None for discs, extra options) of a paper soil."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown soil preset {name!r}; known: {', '.join(PRESETS)}")
+    p = PRESETS[name]
+    shape = None if p.get("discs") else ShapeDistribution(p["mean"], p["cov"])
+    return RosinRammler(p["D"], p["lam"]), shape, {k: p[k] for k in ("d_cut_mm",) if k in p}
+
+
+@dataclass
+class Specimen:
+    """Particles of a virtual specimen (lengths in mm)."""
+
+    key_loc: np.ndarray         # (N, 3) library key parts RL, SL, id per particle (-1: a disc)
+    d: np.ndarray               # assigned size (mm)
+    R: np.ndarray
+    S: np.ndarray
+    circles: np.ndarray         # (m, 3) all circles, particle frame (centroid at 0), mm
+    offset: np.ndarray          # particle k owns circles offset[k]:offset[k+1]
+    area: np.ndarray            # clump (union) area per particle, mm^2
+    polar: np.ndarray           # polar second moment of area per particle, mm^4
+    thickness_mm: float = 1.0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def N(self) -> int:
+        return len(self.d)
+
+    @property
+    def keys(self) -> list:
+        """Library key "RL_SL_id" per particle ("disc" for discs)."""
+        return ["disc" if a < 0 else f"{a}_{b}_{c}" for a, b, c in self.key_loc]
+
+    def mass(self, density_kg_m3: float) -> np.ndarray:
+        """kg per particle."""
+        return self.area * self.thickness_mm * 1e-9 * density_kg_m3
+
+    def save(self, path) -> None:
+        """HDF5, written to a temporary file and renamed into place."""
+        import h5py
+
+        path = os.fspath(path)
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".h5.tmp")
+        os.close(fd)
+        try:
+            with h5py.File(tmp, "w") as f:
+                f.attrs["format"] = "clumpcore-specimen"
+                f.attrs["format_version"] = 1
+                f.attrs["thickness_mm"] = self.thickness_mm
+                import json
+
+                f.attrs["info"] = json.dumps(self.info, sort_keys=True, default=str)
+                for name in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar"):
+                    f.create_dataset(name, data=getattr(self, name), compression="gzip")
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    @classmethod
+    def load(cls, path) -> "Specimen":
+        import json
+
+        import h5py
+
+        try:
+            f = h5py.File(os.fspath(path), "r")
+        except OSError as e:
+            raise ValueError(f"{path}: not a readable specimen file ({e})") from None
+        with f:
+            if f.attrs.get("format") != "clumpcore-specimen":
+                raise ValueError(f"{path}: not a clumpcore specimen file")
+            return cls(**{n: f[n][()] for n in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar")},
+                       thickness_mm=float(f.attrs["thickness_mm"]), info=json.loads(f.attrs["info"]))
+
+
+def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 48.0),
+                  porosity: float = 0.2, thickness_mm: float = 1.0, k: int = 200,
+                  d_cut_mm: float | None = None, seed: int = 0, empty: str = "nearest") -> Specimen:
+    """Sizes from ``psd`` (equal volume fractions, counts for the vessel), shapes drawn from
+    ``shape`` over the locations ``lib`` occupies, a clump uniformly among those stored at each
+    drawn location, each scaled to a size assigned at random. ``shape=None`` makes discs (glass
+    beads: no library needed). Reproducible from ``seed``."""
+    w, h = (float(v) for v in vessel_mm)
+    if not (w > 0 and h > 0):
+        raise ValueError(f"vessel size must be > 0 mm, got {vessel_mm}")
+    fr = fractions(psd, w * h * thickness_mm, porosity, k, thickness_mm, d_cut_mm)
+    rng = np.random.default_rng(seed)
+    d = np.repeat(fr.size_mm, fr.count)
+    rng.shuffle(d)
+    n = len(d)
+    info = {"N": n, "fractions": k, "rule": fr.rule, "dropped_fines_fraction": fr.dropped_fraction,
+            "vessel_mm": [w, h], "porosity": porosity, "seed": seed}
+    if shape is None:
+        circles = np.column_stack([np.zeros(n), np.zeros(n), d / 2])
+        off = np.arange(n + 1)
+        area = math.pi / 4 * d ** 2
+        return Specimen(np.full((n, 3), -1, np.int32), d, np.ones(n), np.ones(n), circles, off,
+                        area, area * d ** 2 / 8, thickness_mm, info | {"shape": "discs"})
+    dr = draw_locations(lib.counts(), shape, n, rng, empty)
+    cnt = lib.counts()[dr.rl, dr.sl]
+    start = lib._start[dr.rl, dr.sl]
+    pick = start + rng.integers(0, cnt)                 # uniform among the clumps stored there
+    xy, r, _, offs = lib.load_geometry()
+    n_c = offs[pick + 1] - offs[pick]
+    off = np.concatenate([[0], np.cumsum(n_c)])
+    idx = np.repeat(offs[pick] - off[:-1], n_c) + np.arange(off[-1])
+    scale = np.repeat(d, n_c)
+    circles = np.column_stack([xy[idx] * scale[:, None], r[idx] * scale])
+    clump_area = lib._column("clump_area")[pick] * d ** 2
+    polar = lib._column("inertia")[pick] * d ** 4
+    keys = np.stack([lib.RL[pick], lib.SL[pick], lib.id[pick]], 1).astype(np.int32)
+    info |= {"empty_mass": dr.empty_mass, "empty_policy": dr.policy, "mean_shift": dr.mean_shift,
+             "shape": {"mean": list(shape.mean), "cov": [list(c) for c in shape.cov]} if shape.samples is None
+             else "empirical"}
+    return Specimen(keys, d, lib.R[pick], lib.S[pick], circles, off, clump_area, polar, thickness_mm, info)
+
+
+def _ks(sample, cdf) -> float:
+    x = np.sort(np.asarray(sample, float))
+    n = len(x)
+    F = cdf(x)
+    return float(max((np.arange(1, n + 1) / n - F).max(), (F - np.arange(n) / n).max()))
+
+
+def compare(spec: Specimen, psd, shape: ShapeDistribution | None) -> dict:
+    """Kolmogorov-Smirnov distances of the specimen against its targets: size by volume (vs
+    the PSD), R and S by number (vs the target marginals, on the 0.01 grid of the library)."""
+    out = {}
+    order = np.argsort(spec.d)
+    vol = np.cumsum(spec.area[order]) / spec.area.sum()
+    ds = spec.d[order]
+    F = np.asarray(psd.cdf(ds))
+    lo = float(psd.cdf(ds[0]))   # compare over the modelled part of the curve
+    F = (F - lo) / (1 - lo) if lo < 1 else F
+    out["ks_size_by_volume"] = float(np.abs(vol - F).max())
+    if shape is not None:
+        w = shape.grid_weights()
+        for name, axis, vals in (("R", 1, spec.R), ("S", 0, spec.S)):
+            marg = np.cumsum(w.sum(axis=axis))
+            cdf = lambda x, m=marg: m[np.clip(np.floor(100 * np.asarray(x) + 0.5).astype(int), 0, 100)]  # noqa: E731
+            out[f"ks_{name}_by_number"] = _ks(vals, cdf)
+    return out
