@@ -23,7 +23,10 @@ def small_lib(tmp_path_factory):
 
 
 def test_round_trip_equals_direct_clumps(small_lib):
-    items, _ = _items_from([], 60, 7, 2000, 128)
+    import json
+
+    gen = json.loads(small_lib.attrs["parameters"])
+    items, _ = _items_from([], 60, 7, 2000, gen["diameter_px"])
     by_seed = {it[1]["seed"]: sy.GrainSpec(**it[1]) for it in items}
     keys = small_lib.keys()
     assert len(set(keys)) == len(keys) == len(small_lib)
@@ -186,3 +189,31 @@ def test_targeted_pass_and_cli(tmp_path, capsys):
     for name in ("library_map.png", "library_histograms.png", "library_gallery.png"):
         assert (tmp_path / "pl" / name).stat().st_size > 2000
     assert cli.main(["library", "info", str(tmp_path / "missing.h5")]) == 2
+
+
+def test_killed_build_resumes_to_the_same_file(tmp_path):
+    """A build process killed midway (SIGKILL) and rerun gives the file of an uninterrupted build."""
+    import signal
+    import time
+
+    code = ("import sys; from clumpcore.library import ClumpLibrary as L; "
+            "from concurrent.futures import ThreadPoolExecutor as T; "
+            "L.build(sys.argv[1], synthetic=48, seed=13, chunk=4, executor=T(1), progress=False)")
+    killed = tmp_path / "k.h5"
+    p = subprocess.Popen([sys.executable, "-c", code, str(killed)])
+    parts = tmp_path / "k.h5.parts"
+    t0 = time.time()
+    while time.time() - t0 < 60 and len(list(parts.glob("chunk_*.npz"))) < 3:
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert not killed.exists() and len(list(parts.glob("chunk_*.npz"))) >= 3
+    with ThreadPoolExecutor(2) as ex:
+        ClumpLibrary.build(killed, synthetic=48, seed=13, chunk=4, executor=ex).close()
+        ClumpLibrary.build(tmp_path / "full.h5", synthetic=48, seed=13, chunk=4, executor=ex).close()
+    with h5py.File(killed) as fa, h5py.File(tmp_path / "full.h5") as fb:
+        names = []
+        fa.visit(names.append)
+        for n in names:
+            if isinstance(fa[n], h5py.Dataset):
+                assert np.array_equal(fa[n][()], fb[n][()]), n

@@ -161,6 +161,8 @@ def cmd_library(a) -> int:
         if a.default:
             d = default_data_dir()
             sources = [d] if d else []
+            if not a.synthetic and not a.targeted:   # the default size: ~100,000 clumps
+                a.synthetic, a.targeted = 50_000, 50_000
             print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
                   f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
@@ -247,7 +249,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--ar", type=float, default=0.995)
     b.add_argument("--chunk", type=int, default=64)
     b.add_argument("--default", action="store_true",
-                   help="the default library: the real grains of ../shared/data/grains when present")
+                   help="the default library: 50,000 uniform + 50,000 targeted synthetic grains (seed 0) "
+                        "plus the real grains of ../shared/data/grains when present")
     i = lsub.add_parser("info")
     i.add_argument("path")
     pl = lsub.add_parser("plot")

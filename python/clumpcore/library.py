@@ -163,7 +163,7 @@ class ClumpLibrary:
     @classmethod
     def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
-              diameter_px: int = 128, roundness=None, targeted: int = 0,
+              diameter_px: int = 112, roundness=None, targeted: int = 0,
               _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
