@@ -25,7 +25,8 @@ def test_user_error_is_one_line(tmp_path, capsys):
 
 
 def test_demo(tmp_path):
-    assert cli.main(["demo", "--out", str(tmp_path)]) == 0
+    assert cli.main(["demo", "--out", str(tmp_path), "--synthetic", "40"]) == 0
+    assert (tmp_path / "specimen.png").exists() and (tmp_path / "demo_library.h5").exists()
     with open(tmp_path / "examples.csv") as f:
         rows = list(csv.DictReader(f))
     errs = [abs(float(r["R"]) - float(r["R_exact"])) for r in rows if r["R_exact"] != "nan"]

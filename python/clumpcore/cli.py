@@ -94,7 +94,8 @@ def cmd_measure(a) -> int:
 
 
 def cmd_demo(a) -> int:
-    """Measure the built-in analytic example grains and compare with their exact values."""
+    """The pipeline on built-in defaults: analytic example grains measured (against their exact
+    values) and clumped, a small synthetic library built, an IB specimen drawn from it."""
     from .image import grains_from_mask
     from .plots import plot_measurement
     from .shape import measure
@@ -116,6 +117,34 @@ def cmd_demo(a) -> int:
               f"corners={m.n_corners}")
     _write_csv_atomic(os.path.join(a.out, "examples.csv"), rows)
     print(f"wrote {len(rows)} rows to {os.path.join(a.out, 'examples.csv')} and pictures to {a.out}/")
+    if a.quick:
+        return 0
+
+    # the rest of the pipeline on built-in defaults: clumps, a small library, a specimen
+    from .clump import make_clump
+    from .library import ClumpLibrary
+    from .plots import plot_clump, plot_library_map, plot_specimen
+    from .specimen import compare, make_specimen, preset
+
+    for i, (shape, dpx) in enumerate(example_grains()[:4]):
+        g = grains_from_mask(rasterize(shape, dpx) > 0).grains[0]
+        c = make_clump(g)
+        plot_clump(c, os.path.join(a.out, f"clump_{i:02d}.png"), g.outline)
+        print(f"clump of {shape.name:22s}: {c.n_c:3d} circles ({c.n_corner} corner), AR {c.ar:.3f}, "
+              f"R {c.R_grain:.2f} -> {c.R:.2f}, S {c.S_grain:.2f} -> {c.S:.2f}")
+    lib_path = os.path.join(a.out, "demo_library.h5")
+    lib = ClumpLibrary.build(lib_path, synthetic=a.synthetic, targeted=a.synthetic, seed=0)
+    plot_library_map(lib, os.path.join(a.out, "library_map.png"))
+    print(f"library: {len(lib)} clumps in {lib_path} ({100 * lib.coverage():.1f} % of the R-S map)")
+    psd, shp, _ = preset("IB")
+    spec = make_specimen(lib, psd, shp, vessel_mm=(40, 20), porosity=0.2, seed=0)
+    spec.save(os.path.join(a.out, "demo_specimen.h5"))
+    plot_specimen(spec, psd, shp, os.path.join(a.out, "specimen.png"),
+                  title=f"IB sand, 40 x 20 mm vessel: {spec.N} particles")
+    ks = compare(spec, psd, shp)
+    print(f"specimen: IB sand in a 40 x 20 mm vessel, {spec.N} particles; KS size {ks['ks_size_by_volume']:.3f}, "
+          f"R {ks['ks_R_by_number']:.3f}, S {ks['ks_S_by_number']:.3f}")
+    lib.close()
     return 0
 
 
@@ -272,8 +301,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default="specimen.h5")
     sp.add_argument("--plot")
     sp.set_defaults(func=cmd_specimen)
-    d = sub.add_parser("demo", help="measure the built-in example grains (main job, defaults)")
+    d = sub.add_parser("demo", help="the main job on built-in defaults: example grains measured and "
+                                     "clumped, a small library, a specimen drawn from it")
     d.add_argument("--out", default="out/demo")
+    d.add_argument("--synthetic", type=int, default=600, help="library size of the demo (x2 with targeted)")
+    d.add_argument("--quick", action="store_true", help="measure the example grains only")
     d.set_defaults(func=cmd_demo)
     return p
 
