@@ -6,7 +6,6 @@ import csv
 import json
 import os
 import sys
-import tempfile
 
 import numpy as np
 
@@ -15,24 +14,17 @@ __all__ = ["main"]
 
 def _write_csv_atomic(path: str, rows: list) -> None:
     """Write rows (dicts) to CSV through a temporary file renamed into place."""
+    from ._io import atomic_output
+
     if not rows:
         raise ValueError("no grain was measured; nothing to write")
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
     keys = list(rows[0].keys())
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".csv")
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=keys)
-            w.writeheader()
-            for r in rows:
-                w.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
-                            for k, v in r.items()})
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_output(path, ".csv") as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
+                        for k, v in r.items()})
 
 
 def _params_from_args(a):

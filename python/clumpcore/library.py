@@ -25,12 +25,12 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from . import _core
+from ._io import atomic_output, isatty
 from .clump import DEFAULT_AR, clump_params
 from .image import read_grains
 from .shape import params as _rparams, params_dict as _rparams_dict
@@ -123,12 +123,8 @@ def _save_part(path, recs, rej):
     arrays["is_corner"] = np.concatenate([r["is_corner"] for r in recs]) if n else np.zeros(0, bool)
     arrays["offset"] = off
     arrays["rejected"] = np.array([json.dumps(list(x)) for x in rej], dtype=str)
-    d = os.path.dirname(path)
-    fd, tmp = tempfile.mkstemp(dir=d, suffix=".npz.tmp")
-    os.close(fd)
-    with open(tmp, "wb") as f:
+    with atomic_output(path, ".npz") as tmp, open(tmp, "wb") as f:
         np.savez(f, **arrays)
-    os.replace(tmp, path)
 
 
 def _load_part(path):
@@ -212,7 +208,7 @@ class ClumpLibrary:
             executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
         budget = [_stop_after]
         bar = tqdm(total=len(items) + targeted, desc="library", unit="grain",
-                   disable=(progress is False) or (progress is None and not _isatty()))
+                   disable=(progress is False) or (progress is None and not isatty()))
 
         def run(first, cs):
             """Process chunks first.. first+len(cs)-1 that have no part file yet."""
@@ -441,10 +437,7 @@ def _assemble(path, part_paths, pre_rej, gen):
     off = np.concatenate([[0], np.cumsum(n_sorted)]).astype(np.int64)
     cs = np.concatenate(seg) if seg else np.zeros((0, 3))
     rej = list(pre_rej) + [tuple(json.loads(s)) for p in parts for s in p["rejected"]]
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".h5")
-    os.close(fd)
-    try:
+    with atomic_output(path, ".h5") as tmp:
         with h5py.File(tmp, "w") as f:
             from . import __version__
 
@@ -491,14 +484,3 @@ def _assemble(path, part_paths, pre_rej, gen):
             f.create_dataset("map/start", data=start)                    # left uncompressed
             f.create_dataset("rejected", data=np.array([json.dumps(list(map(str, r))) for r in rej], dtype=object),
                              dtype=h5py.string_dtype())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _isatty() -> bool:
-    import sys
-
-    return hasattr(sys.stderr, "isatty") and sys.stderr.isatty()

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from . import _core
+from ._io import isatty
 from .image import Grain
 
 __all__ = ["Measurement", "RoundnessParams", "measure", "measure_many", "params"]
@@ -150,7 +151,7 @@ def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
     items = [_outline_of(g) for g in grains]
     out, errors = [None] * len(items), []
     bar = tqdm(total=len(items), desc="measure", unit="grain",
-               disable=(progress is False) or (progress is None and not _isatty()))
+               disable=(progress is False) or (progress is None and not isatty()))
     for c0 in range(0, len(items), chunk):
         part = items[c0:c0 + chunk]
         res = _core.measure_batch([o for o, _, _ in part], p, threads)
@@ -164,9 +165,3 @@ def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
         bar.update(len(part))
     bar.close()
     return out, errors
-
-
-def _isatty() -> bool:
-    import sys
-
-    return hasattr(sys.stderr, "isatty") and sys.stderr.isatty()

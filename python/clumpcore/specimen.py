@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,10 +68,9 @@ class Specimen:
         """HDF5, written to a temporary file and renamed into place."""
         import h5py
 
-        path = os.fspath(path)
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".h5.tmp")
-        os.close(fd)
-        try:
+        from ._io import atomic_output
+
+        with atomic_output(path, ".h5") as tmp:
             with h5py.File(tmp, "w") as f:
                 f.attrs["format"] = "clumpcore-specimen"
                 f.attrs["format_version"] = 1
@@ -82,11 +80,6 @@ class Specimen:
                 f.attrs["info"] = json.dumps(self.info, sort_keys=True, default=str)
                 for name in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar"):
                     f.create_dataset(name, data=getattr(self, name), compression="gzip")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
 
     @classmethod
     def load(cls, path) -> "Specimen":
