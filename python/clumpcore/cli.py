@@ -47,16 +47,23 @@ def _add_param_args(p):
     g.add_argument("--inside-factor", dest="inside_factor", type=float)
 
 
-def cmd_measure(a) -> int:
+def _read_inputs(a, what: str):
+    """Grains of the command's paths; each skipped grain is reported on stderr."""
     from .image import read_grains
-    from .plots import plot_distribution, plot_measurement
-    from .shape import measure_many
 
     gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area)
     for src, lab, why in gs.skipped:
         print(f"skipped {os.path.basename(src)}#{lab}: {why}", file=sys.stderr)
     if not gs.grains:
-        raise ValueError("no measurable grain in the input (see the skipped lines above)")
+        raise ValueError(f"no grain to {what} in the input (see the skipped lines above)")
+    return gs
+
+
+def cmd_measure(a) -> int:
+    from .plots import plot_distribution, plot_measurement
+    from .shape import measure_many
+
+    gs = _read_inputs(a, "measure")
     ms, errors = measure_many(gs.grains, _params_from_args(a), threads=a.threads)
     for i, src, lab, msg in errors:
         print(f"failed {os.path.basename(src)}#{lab}: {msg}", file=sys.stderr)
@@ -143,14 +150,9 @@ def cmd_demo(a) -> int:
 def cmd_clump(a) -> int:
     """Clump every grain of the inputs; one JSON line per clump, pictures on request."""
     from .clump import make_clump
-    from .image import read_grains
     from .plots import plot_clump
 
-    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area)
-    for src, lab, why in gs.skipped:
-        print(f"skipped {os.path.basename(src)}#{lab}: {why}", file=sys.stderr)
-    if not gs.grains:
-        raise ValueError("no grain to clump in the input (see the skipped lines above)")
+    gs = _read_inputs(a, "clump")
     for i, g in enumerate(gs.grains):
         c = make_clump(g, ar=a.ar, max_dev=a.max_dev or None)
         print(json.dumps({"source": g.source, "label": g.label, "n_c": c.n_c, "n_corner": c.n_corner,

@@ -262,18 +262,20 @@ class ClumpLibrary:
         """Root attributes: format, format_version, created, generator, parameters (JSON)."""
         return dict(self._f.attrs)
 
-    def _column(self, name):
+    def column(self, name):
+        """One per-clump column (RL, SL, id, R, S, d_px, area, clump_area, inertia, n_c, ...),
+        read on first use and kept."""
         if name not in self._cache:
             self._cache[name] = self._f[name][()]
         return self._cache[name]
 
-    RL = property(lambda self: self._column("RL"))
-    SL = property(lambda self: self._column("SL"))
-    id = property(lambda self: self._column("id"))
-    R = property(lambda self: self._column("R"))
-    S = property(lambda self: self._column("S"))
-    n_c = property(lambda self: self._column("n_c"))
-    offset = property(lambda self: self._column("circle_offset"))
+    RL = property(lambda self: self.column("RL"))
+    SL = property(lambda self: self.column("SL"))
+    id = property(lambda self: self.column("id"))
+    R = property(lambda self: self.column("R"))
+    S = property(lambda self: self.column("S"))
+    n_c = property(lambda self: self.column("n_c"))
+    offset = property(lambda self: self.column("circle_offset"))
 
     @property
     def _sources(self):
@@ -336,6 +338,10 @@ class ClumpLibrary:
     def counts(self) -> np.ndarray:
         """(101, 101) number of clumps per (RL, SL)."""
         return self._count.copy()
+
+    def first_record(self, rl, sl):
+        """Record index of the first clump stored at each (rl, sl) (array-friendly)."""
+        return self._start[rl, sl]
 
     def _slice(self, rl, sl):
         if not (0 <= rl <= 100 and 0 <= sl <= 100):

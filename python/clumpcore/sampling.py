@@ -30,20 +30,13 @@ class ShapeDistribution:
 
     @classmethod
     def fit(cls, R, S) -> "ShapeDistribution":
-        R, S = np.asarray(R, float), np.asarray(S, float)
-        ok = np.isfinite(R) & np.isfinite(S)
-        if ok.sum() < 3:
-            raise ValueError("need at least 3 measured (R, S) pairs to fit a shape distribution")
-        x = np.stack([R[ok], S[ok]])
+        x = _finite_pairs(R, S, 3, "to fit a shape distribution")
         return cls(tuple(x.mean(1)), tuple(map(tuple, np.cov(x))))
 
     @classmethod
     def empirical(cls, R, S) -> "ShapeDistribution":
-        R, S = np.asarray(R, float), np.asarray(S, float)
-        ok = np.isfinite(R) & np.isfinite(S)
-        if ok.sum() < 1:
-            raise ValueError("no finite (R, S) pair to sample from")
-        return cls(samples=tuple(zip(R[ok].tolist(), S[ok].tolist())))
+        x = _finite_pairs(R, S, 1, "to sample from")
+        return cls(samples=tuple(zip(x[0].tolist(), x[1].tolist())))
 
     def grid_weights(self) -> np.ndarray:
         """Probability of each (RL, SL) location, 101 x 101, summing to 1 over [0, 1]^2."""
@@ -59,6 +52,17 @@ class ShapeDistribution:
         q = ci[0, 0] * r * r + 2 * ci[0, 1] * r * s + ci[1, 1] * s * s
         w = np.exp(-0.5 * q)
         return w / w.sum()
+
+
+def _finite_pairs(R, S, need: int, what: str) -> np.ndarray:
+    """(2, n) array of the finite (R, S) pairs; at least ``need`` of them."""
+    R, S = np.asarray(R, float).ravel(), np.asarray(S, float).ravel()
+    if R.shape != S.shape:
+        raise ValueError(f"{R.size} roundness values but {S.size} sphericity values")
+    ok = np.isfinite(R) & np.isfinite(S)
+    if ok.sum() < need:
+        raise ValueError(f"need at least {need} finite (R, S) pairs {what}, got {int(ok.sum())}")
+    return np.stack([R[ok], S[ok]])
 
 
 @dataclass

@@ -123,7 +123,7 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
                         area, area * d ** 2 / 8, thickness_mm, info | {"shape": "discs"})
     dr = draw_locations(lib.counts(), shape, n, rng, empty)
     cnt = lib.counts()[dr.rl, dr.sl]
-    start = lib._start[dr.rl, dr.sl]
+    start = lib.first_record(dr.rl, dr.sl)
     pick = start + rng.integers(0, cnt)                 # uniform among the clumps stored there
     xy, r, _, offs = lib.load_geometry()
     n_c = offs[pick + 1] - offs[pick]
@@ -131,8 +131,8 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
     idx = np.repeat(offs[pick] - off[:-1], n_c) + np.arange(off[-1])
     scale = np.repeat(d, n_c)
     circles = np.column_stack([xy[idx] * scale[:, None], r[idx] * scale])
-    clump_area = lib._column("clump_area")[pick] * d ** 2
-    polar = lib._column("inertia")[pick] * d ** 4
+    clump_area = lib.column("clump_area")[pick] * d ** 2
+    polar = lib.column("inertia")[pick] * d ** 4
     keys = np.stack([lib.RL[pick], lib.SL[pick], lib.id[pick]], 1).astype(np.int32)
     info |= {"empty_mass": dr.empty_mass, "empty_policy": dr.policy, "mean_shift": dr.mean_shift,
              "shape": {"mean": list(shape.mean), "cov": [list(c) for c in shape.cov]} if shape.samples is None
