@@ -6,6 +6,11 @@ add_library(clumpcore_core STATIC
   src/shape.cpp
   src/clump.cpp
   src/synthetic.cpp
+  src/dem/contact.cpp
+  src/dem/wall.cpp
+  src/dem/servo.cpp
+  src/dem/grid.cpp
+  src/dem/world.cpp
 )
 target_include_directories(clumpcore_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(clumpcore_core PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL)
@@ -21,6 +26,7 @@ if(CLUMPCORE_BUILD_PYTHON)
     bindings/export_geometry.cpp
     bindings/export_shape.cpp
     bindings/export_clump.cpp
+    bindings/export_dem.cpp
   )
   target_link_libraries(_core PRIVATE clumpcore_core)
   clumpcore_warnings(_core)
@@ -35,6 +41,10 @@ if(CLUMPCORE_BUILD_TESTS)
     tests/test_medial_axis.cpp
     tests/test_shape.cpp
     tests/test_clump.cpp
+    tests/test_dem_contact.cpp
+    tests/test_dem_grid.cpp
+    tests/test_dem_servo.cpp
+    tests/test_dem_world.cpp
   )
   target_link_libraries(clumpcore_tests PRIVATE clumpcore_core doctest::doctest)
   clumpcore_warnings(clumpcore_tests)

@@ -5,22 +5,6 @@
 
 namespace clumpcore::py {
 
-namespace {
-
-std::vector<Circle> to_circles(const Array& a) {
-  if (a.ndim() != 2 || a.shape(1) != 3) throw InputError("circles must be an (n, 3) array of x, y, r");
-  auto r = a.unchecked<2>();
-  std::vector<Circle> cs(static_cast<size_t>(a.shape(0)));
-  for (pyb::ssize_t i = 0; i < a.shape(0); ++i) {
-    if (!(r(i, 2) > 0) || !std::isfinite(r(i, 0)) || !std::isfinite(r(i, 1)) || !std::isfinite(r(i, 2)))
-      throw InputError("circle " + std::to_string(i) + " has a non-finite centre or radius <= 0");
-    cs[i] = {Vec2(r(i, 0), r(i, 1)), r(i, 2)};
-  }
-  return cs;
-}
-
-}  // namespace
-
 void export_clump(pyb::module_& m) {
   pyb::class_<ClumpParams>(m, "ClumpParams")
       .def(pyb::init<>())

@@ -1,0 +1,224 @@
+// clumpcore._core: the DEM world, its parameters, materials, walls and servos.
+#include <pybind11/stl.h>
+
+#include "clumpcore/dem/world.hpp"
+#include "convert.hpp"
+
+namespace clumpcore::py {
+
+namespace {
+
+using dem::World;
+
+// a numpy view of a flat state vector (rows × cols), alive as long as the world
+template <class T>
+pyb::array_t<T> view(std::vector<T>& v, pyb::ssize_t cols, pyb::handle owner) {
+  const pyb::ssize_t rows = cols > 0 ? static_cast<pyb::ssize_t>(v.size()) / cols : 0;
+  if (cols == 1) return pyb::array_t<T>({rows}, {pyb::ssize_t(sizeof(T))}, v.data(), owner);
+  return pyb::array_t<T>({rows, cols}, {pyb::ssize_t(sizeof(T)) * cols, pyb::ssize_t(sizeof(T))},
+                         v.data(), owner);
+}
+
+template <class T>
+pyb::array_t<T> copy(const std::vector<T>& v) {
+  pyb::array_t<T> a(static_cast<pyb::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+Vec2 vec(const std::pair<double, double>& p) { return Vec2(p.first, p.second); }
+std::pair<double, double> pair(const Vec2& v) { return {v.x(), v.y()}; }
+
+bool wall_kind(const std::string& kind) {
+  if (kind == "particle") return false;
+  if (kind == "wall") return true;
+  throw InputError("material kind must be 'particle' (particle-particle) or 'wall' (particle-wall), got '" + kind + "'");
+}
+
+}  // namespace
+
+void export_dem(pyb::module_& m) {
+  // a SimulationError carries the body and the step
+  static pyb::handle sim_error =
+      pyb::exception<dem::SimulationError>(m, "SimulationError", PyExc_RuntimeError).release();
+  pyb::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const dem::SimulationError& e) {
+      pyb::object err = pyb::reinterpret_borrow<pyb::object>(sim_error)(e.what());
+      err.attr("body") = e.body;
+      err.attr("step") = e.step;
+      PyErr_SetObject(sim_error.ptr(), err.ptr());
+    }
+  });
+
+  pyb::class_<dem::Params>(m, "DemParams")
+      .def(pyb::init<>())
+      .def_readwrite("thickness", &dem::Params::thickness)
+      .def_property(
+          "gravity", [](const dem::Params& p) { return pair(p.gravity); },
+          [](dem::Params& p, std::pair<double, double> g) { p.gravity = vec(g); })
+      .def_readwrite("safety", &dem::Params::safety)
+      .def_readwrite("dt", &dem::Params::dt)
+      .def_readwrite("skin", &dem::Params::skin)
+      .def_readwrite("local_damping", &dem::Params::local_damping)
+      .def_readwrite("max_overlap", &dem::Params::max_overlap)
+      .def_readwrite("threads", &dem::Params::threads)
+      .def_readwrite("parallel_min", &dem::Params::parallel_min)
+      .def("check", &dem::Params::check);
+
+  pyb::class_<dem::Material>(m, "Material")
+      .def(pyb::init<>())
+      .def_readwrite("modulus", &dem::Material::modulus)
+      .def_readwrite("kappa", &dem::Material::kappa)
+      .def_readwrite("friction", &dem::Material::friction)
+      .def_readwrite("beta_n", &dem::Material::beta_n)
+      .def_readwrite("beta_s", &dem::Material::beta_s)
+      .def("__repr__", [](const dem::Material& x) {
+        return "Material(modulus=" + std::to_string(x.modulus) + ", kappa=" + std::to_string(x.kappa) +
+               ", friction=" + std::to_string(x.friction) + ", beta_n=" + std::to_string(x.beta_n) +
+               ", beta_s=" + std::to_string(x.beta_s) + ")";
+      });
+
+  pyb::class_<World>(m, "World", pyb::dynamic_attr())
+      .def(pyb::init<const dem::Params&>(), pyb::arg("params") = dem::Params{})
+      .def_property(
+          "params", [](const World& w) { return w.params(); },
+          [](World& w, const dem::Params& p) {
+            p.check();
+            w.params() = p;
+            w.touch();
+          })
+      .def("add_disc",
+           [](World& w, double x, double y, double r, double density) { return w.add_disc({x, y}, r, density); },
+           pyb::arg("x"), pyb::arg("y"), pyb::arg("radius"), pyb::arg("density"))
+      .def("add_clump",
+           [](World& w, const Array& circles, double x, double y, double theta, double density) {
+             return w.add_clump(to_circles(circles), {x, y}, theta, density);
+           },
+           pyb::arg("circles"), pyb::arg("x"), pyb::arg("y"), pyb::arg("theta"), pyb::arg("density"))
+      .def("add_wall",
+           [](World& w, std::pair<double, double> a, std::pair<double, double> b,
+              std::pair<double, double> v) { return w.add_wall(vec(a), vec(b), vec(v)); },
+           pyb::arg("a"), pyb::arg("b"), pyb::arg("velocity") = std::pair<double, double>{0, 0})
+      .def("add_servo",
+           [](World& w, std::vector<int> walls, std::pair<double, double> direction, double target,
+              double length, double alpha, double vmax) {
+             dem::Servo s;
+             s.walls = std::move(walls), s.direction = vec(direction), s.target = target;
+             s.length = length, s.alpha = alpha, s.vmax = vmax;
+             return w.add_servo(s);
+           },
+           pyb::arg("walls"), pyb::arg("direction"), pyb::arg("target"), pyb::arg("length"),
+           pyb::arg("alpha") = 0.5, pyb::arg("vmax") = 0.1)
+      .def("set_servo",
+           [](World& w, int i, std::optional<double> target, std::optional<bool> active) {
+             if (i < 0 || i >= static_cast<int>(w.servos_.size())) throw InputError("no servo " + std::to_string(i));
+             auto& s = w.servos_[i];
+             if (target) {
+               if (!(*target >= 0) || !std::isfinite(*target)) throw InputError("servo: target stress must be >= 0");
+               s.target = *target;
+             }
+             if (active) s.active = *active;
+           },
+           pyb::arg("index"), pyb::arg("target") = pyb::none(), pyb::arg("active") = pyb::none())
+      .def("servo_stress", [](const World& w) {
+        std::vector<double> s;
+        for (const auto& x : w.servos_) s.push_back(x.stress);
+        return s;
+      })
+      .def("set_domain",
+           [](World& w, std::pair<double, double> lo, std::pair<double, double> hi) { w.set_domain(vec(lo), vec(hi)); },
+           pyb::arg("lo"), pyb::arg("hi"))
+      .def("set_material", [](World& w, const std::string& kind, const dem::Material& m) { w.set_material(wall_kind(kind), m); },
+           pyb::arg("kind"), pyb::arg("material"))
+      .def("material", [](const World& w, const std::string& kind) { return w.material(wall_kind(kind)); },
+           pyb::arg("kind"))
+      .def("step",
+           [](World& w, long long n) {
+             pyb::gil_scoped_release nogil;
+             w.step(n);
+           },
+           pyb::arg("n"), "Run n steps in C++ (the GIL is released).")
+      .def_property_readonly("dt", [](World& w) { return w.dt(); })
+      .def("critical_step", &World::critical_step)
+      .def_property_readonly("time", &World::time)
+      .def_property_readonly("steps_done", &World::steps_done)
+      .def("energy", [](const World& w) {
+        const dem::Energy e = w.energy();
+        pyb::dict d;
+        d["kinetic"] = e.kinetic, d["potential"] = e.potential, d["elastic"] = e.elastic, d["total"] = e.total();
+        return d;
+      })
+      .def("unbalanced_ratio", &World::unbalanced_ratio)
+      .def("coordination", &World::coordination)
+      .def("contacts", &World::contacts)
+      .def_property_readonly("neighbour_pairs", &World::neighbour_pairs)
+      .def_property_readonly("rebuilds", &World::rebuilds)
+      .def("state_hash", &World::state_hash)
+      .def_property_readonly("n_bodies", &World::n_bodies)
+      .def_property_readonly("n_pebbles", &World::n_pebbles)
+      .def_property_readonly("n_walls", [](const World& w) { return static_cast<int>(w.walls_.size()); })
+      // numpy views of the state (re-fetch after adding bodies)
+      .def_property_readonly("positions", [](pyb::object self) { return view(self.cast<World&>().pos_, 3, self); })
+      .def_property_readonly("velocities", [](pyb::object self) { return view(self.cast<World&>().vel_, 3, self); })
+      .def_property_readonly("forces", [](pyb::object self) { return view(self.cast<World&>().frc_, 3, self); })
+      .def_property_readonly("masses", [](pyb::object self) { return view(self.cast<World&>().mass_, 1, self); })
+      .def_property_readonly("inertias", [](pyb::object self) { return view(self.cast<World&>().inertia_, 1, self); })
+      .def_property_readonly("pebble_positions", [](pyb::object self) { return view(self.cast<World&>().world_, 2, self); })
+      .def_property_readonly("pebble_local", [](pyb::object self) { return view(self.cast<World&>().local_, 2, self); })
+      .def_property_readonly("pebble_radii", [](pyb::object self) { return view(self.cast<World&>().rad_, 1, self); })
+      .def_property_readonly("pebble_body", [](pyb::object self) { return view(self.cast<World&>().owner_, 1, self); })
+      .def("wall_points", [](const World& w) {
+        Array a({static_cast<pyb::ssize_t>(w.walls_.size()), pyb::ssize_t(4)});
+        auto r = a.mutable_unchecked<2>();
+        for (size_t i = 0; i < w.walls_.size(); ++i)
+          r(i, 0) = w.walls_[i].a.x(), r(i, 1) = w.walls_[i].a.y(), r(i, 2) = w.walls_[i].b.x(), r(i, 3) = w.walls_[i].b.y();
+        return a;
+      })
+      .def("wall_forces", [](const World& w) {
+        Array a({static_cast<pyb::ssize_t>(w.walls_.size()), pyb::ssize_t(2)});
+        auto r = a.mutable_unchecked<2>();
+        for (size_t i = 0; i < w.walls_.size(); ++i) r(i, 0) = w.walls_[i].force.x(), r(i, 1) = w.walls_[i].force.y();
+        return a;
+      })
+      .def("wall_contacts", [](const World& w) {
+        std::vector<std::pair<int, double>> out;
+        for (const auto& x : w.walls_) out.emplace_back(x.contacts, x.stiffness);
+        return out;
+      }, "(contacts, summed normal stiffness) per wall, last step")
+      .def("wall_moved", [](const World& w) {
+        Array a({static_cast<pyb::ssize_t>(w.walls_.size()), pyb::ssize_t(2)});
+        auto r = a.mutable_unchecked<2>();
+        for (size_t i = 0; i < w.walls_.size(); ++i) r(i, 0) = w.walls_[i].moved.x(), r(i, 1) = w.walls_[i].moved.y();
+        return a;
+      })
+      .def("set_wall_velocity",
+           [](World& w, int i, std::pair<double, double> v) {
+             if (i < 0 || i >= static_cast<int>(w.walls_.size())) throw InputError("no wall " + std::to_string(i));
+             if (!std::isfinite(v.first) || !std::isfinite(v.second)) throw InputError("wall velocity must be finite");
+             w.walls_[i].velocity = vec(v);
+           },
+           pyb::arg("index"), pyb::arg("velocity"))
+      .def_property(
+          "record_every", [](World& w) { return w.record().every; },
+          [](World& w, int k) {
+            if (k < 0) throw InputError("record_every must be >= 0 (0: off)");
+            w.record().every = k;
+          })
+      .def("record", [](World& w) {
+        const dem::Record& r = w.record();
+        pyb::dict d;
+        d["step"] = copy(r.step), d["time"] = copy(r.time), d["kinetic"] = copy(r.kinetic);
+        d["unbalanced"] = copy(r.unbalanced), d["coordination"] = copy(r.coordination);
+        const pyb::ssize_t n = static_cast<pyb::ssize_t>(r.step.size());
+        const pyb::ssize_t nw = n > 0 ? static_cast<pyb::ssize_t>(r.wall.size()) / (4 * n) : 0;
+        d["wall"] = copy(r.wall).reshape({n, nw, pyb::ssize_t(4)});
+        const pyb::ssize_t ns = n > 0 ? static_cast<pyb::ssize_t>(r.servo_stress.size()) / n : 0;
+        d["servo_stress"] = copy(r.servo_stress).reshape({n, ns});
+        return d;
+      })
+      .def("clear_record", [](World& w) { w.record().clear(); });
+}
+
+}  // namespace clumpcore::py

@@ -1,0 +1,151 @@
+// The DEM world: rigid 2D clumps of pebbles, line walls, servos, linear contacts.
+//
+// A step is a short list of stages over flat arrays (velocity Verlet):
+//   kick + drift → pebble positions → neighbour lists (when the skin is used up) →
+//   contact forces → body forces → kick → servo → checks and recorders.
+// Forces are summed per body in a fixed order, so results are bit-identical for any number of
+// threads. Units are SI; bodies have an out-of-plane thickness t (mass = rho·A·t).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "clumpcore/dem/contact.hpp"
+#include "clumpcore/dem/grid.hpp"
+#include "clumpcore/dem/servo.hpp"
+#include "clumpcore/dem/wall.hpp"
+#include "clumpcore/geometry.hpp"
+
+namespace clumpcore::dem {
+
+/// A run that went wrong (non-finite state, deep overlap, body out of the domain).
+class SimulationError : public ComputeError {
+ public:
+  SimulationError(const std::string& what, int body, long long step)
+      : ComputeError(what), body(body), step(step) {}
+  int body;
+  long long step;
+};
+
+struct Params {
+  double thickness = 1e-3;       // out-of-plane thickness t (m)
+  Vec2 gravity{0.0, -9.81};      // m/s²
+  double safety = 0.25;          // dt = safety · critical step (when dt is 0)
+  double dt = 0;                 // fixed step (s); 0: automatic
+  double skin = 0;               // neighbour-list skin (m); 0: 0.5 · median pebble radius
+  double local_damping = 0;      // Cundall's local damping coefficient, 0 ≤ a < 1
+  double max_overlap = 0.5;      // blow-up when an overlap exceeds this fraction of the radius
+  int threads = 0;               // OpenMP threads; 0: all
+  int parallel_min = 2048;       // loops shorter than this run on one thread (same results)
+  void check() const;
+};
+
+struct Energy {
+  double kinetic = 0;            // translational + rotational
+  double potential = 0;          // gravity, -m g·x
+  double elastic = 0;            // contact springs
+  double total() const { return kinetic + potential + elastic; }
+};
+
+/// Samples taken every `every` steps by step(); walls: fx, fy, moved x, moved y per wall.
+struct Record {
+  int every = 0;
+  std::vector<long long> step;
+  std::vector<double> time, kinetic, unbalanced, coordination, wall, servo_stress;
+  void clear();
+};
+
+class World {
+ public:
+  explicit World(const Params& p = {});
+
+  // ---- scene -------------------------------------------------------------------------------
+  /// A rigid clump of circles given in its own frame (m). Mass, centre of mass and polar
+  /// inertia come from the exact union of the circles times density·t; the body is placed with
+  /// its centre of mass at `pos`, rotated by `theta`. Returns the body index.
+  int add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta, double density);
+  int add_disc(Vec2 pos, double radius, double density);
+  int add_wall(Vec2 a, Vec2 b, Vec2 velocity = {0, 0});
+  int add_servo(const Servo& s);
+  /// Bodies past this box stop the run; unset, it is the scene's box grown by its size each side.
+  void set_domain(Vec2 lo, Vec2 hi);
+
+  void set_material(bool wall_pair, const Material& m);
+  const Material& material(bool wall_pair) const { return wall_pair ? mat_pw_ : mat_pp_; }
+  Params& params() { return params_; }
+  const Params& params() const { return params_; }
+  void touch() { dt_valid_ = false; }  // call after editing params() or masses
+
+  // ---- running -----------------------------------------------------------------------------
+  void step(long long n);
+  /// The step in use (automatic: safety · critical_step()).
+  double dt();
+  /// Largest stable step for a single contact of the stiffest, lightest body (with damping).
+  double critical_step();
+  long long steps_done() const { return step_; }
+  double time() const { return time_; }
+  Energy energy() const;
+  double unbalanced_ratio() const;
+  double coordination() const;
+  int contacts() const;
+  int neighbour_pairs() const { return static_cast<int>(pp_a_.size()); }
+  long long rebuilds() const { return rebuilds_; }
+  /// Hash of positions, velocities and contact history (bit-level).
+  uint64_t state_hash() const;
+  Record& record() { return rec_; }
+
+  // ---- state (flat arrays; numpy views in Python) ------------------------------------------
+  int n_bodies() const { return static_cast<int>(mass_.size()); }
+  int n_pebbles() const { return static_cast<int>(rad_.size()); }
+  std::vector<double> pos_, vel_, frc_;          // 3 per body: x, y, theta
+  std::vector<double> mass_, inertia_, reach_;   // per body; reach: bounding radius
+  std::vector<int32_t> first_;                   // pebbles of body b: first_[b] .. first_[b+1]
+  std::vector<double> local_, world_, rad_;      // per pebble (local/world: 2 each)
+  std::vector<int32_t> owner_;
+  std::vector<Wall> walls_;
+  std::vector<Servo> servos_;
+
+ private:
+  void prepare();
+  void kick(double h);
+  void drift(double h);
+  void update_pebbles();
+  bool lists_stale() const;
+  void rebuild_lists();
+  void contact_forces(double h);
+  void body_forces();
+  void servo_control();
+  void check_state();
+  void take_sample();
+  int nthreads() const;
+  [[noreturn]] void fail_overlap(int pair, bool wall) const;
+
+  Params params_;
+  Material mat_pp_, mat_pw_;
+  double dt_ = 0;
+  bool dt_valid_ = false, forces_valid_ = false, lists_valid_ = false, all_discs_ = true;
+  long long step_ = 0, rebuilds_ = 0;
+  double time_ = 0;
+  bool domain_set_ = false;
+  Vec2 lo_{0, 0}, hi_{0, 0};
+  double skin_ = 0;
+  CellGrid grid_;
+
+  // pebble–pebble neighbour list (a < b, sorted) and its per-pair results
+  std::vector<int32_t> pp_a_, pp_b_;
+  std::vector<double> pp_shear_, pp_out_;   // out: fx, fy (on b), torque on a, torque on b
+  std::vector<uint8_t> pp_touch_;           // 1 while the pebbles overlap
+  // pebble–wall list (sorted by wall, pebble)
+  std::vector<int32_t> pw_w_, pw_p_;
+  std::vector<double> pw_shear_, pw_out_;   // out: fx, fy (on pebble), torque on body, kn
+  std::vector<uint8_t> pw_touch_;
+  // per-body incidence (pair index · 2 + side), in pair order
+  std::vector<int32_t> inc_first_, inc_;
+  std::vector<int32_t> winc_first_, winc_;
+  std::vector<double> ref_pos_;             // body poses at the last rebuild
+  std::vector<Vec2> wall_ref_;
+  Record rec_;
+};
+
+}  // namespace clumpcore::dem

@@ -1,0 +1,659 @@
+#include "clumpcore/dem/world.hpp"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "clumpcore/clump.hpp"
+
+#ifdef CLUMPCORE_OPENMP
+#include <omp.h>
+#endif
+
+namespace clumpcore::dem {
+
+namespace {
+
+inline double crs(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
+
+// merge contact history from an old sorted key list into a new one
+void carry_history(const std::vector<int32_t>& oa, const std::vector<int32_t>& ob,
+                   const std::vector<double>& old, const std::vector<int32_t>& na,
+                   const std::vector<int32_t>& nb, std::vector<double>& out) {
+  out.assign(na.size(), 0.0);
+  size_t i = 0;
+  for (size_t k = 0; k < na.size() && i < oa.size(); ++k) {
+    while (i < oa.size() && (oa[i] < na[k] || (oa[i] == na[k] && ob[i] < nb[k]))) ++i;
+    if (i < oa.size() && oa[i] == na[k] && ob[i] == nb[k]) out[k] = old[i];
+  }
+}
+
+// body → (pair · 2 + side) lists in pair order
+void incidence(int nb, const std::vector<int32_t>& owner, const std::vector<int32_t>& a,
+               const std::vector<int32_t>* b, std::vector<int32_t>& first,
+               std::vector<int32_t>& idx) {
+  first.assign(nb + 1, 0);
+  for (size_t k = 0; k < a.size(); ++k) {
+    ++first[owner[a[k]] + 1];
+    if (b) ++first[owner[(*b)[k]] + 1];
+  }
+  for (int i = 0; i < nb; ++i) first[i + 1] += first[i];
+  idx.resize(first[nb]);
+  std::vector<int32_t> fill(first.begin(), first.end() - 1);
+  for (size_t k = 0; k < a.size(); ++k) {
+    idx[fill[owner[a[k]]]++] = static_cast<int32_t>(2 * k);
+    if (b) idx[fill[owner[(*b)[k]]]++] = static_cast<int32_t>(2 * k + 1);
+  }
+}
+
+}  // namespace
+
+void Params::check() const {
+  if (!(thickness > 0) || !std::isfinite(thickness)) throw InputError("thickness must be > 0");
+  if (!gravity.allFinite()) throw InputError("gravity must be finite");
+  if (!(safety > 0) || !std::isfinite(safety)) throw InputError("safety factor must be > 0");
+  if (!(dt >= 0) || !std::isfinite(dt)) throw InputError("dt must be >= 0 (0: automatic)");
+  if (!(skin >= 0) || !std::isfinite(skin)) throw InputError("skin must be >= 0 (0: automatic)");
+  if (!(local_damping >= 0 && local_damping < 1))
+    throw InputError("local_damping must be in [0, 1)");
+  if (!(max_overlap > 0 && max_overlap <= 1)) throw InputError("max_overlap must be in (0, 1]");
+  if (threads < 0) throw InputError("threads must be >= 0 (0: all)");
+  if (parallel_min < 1) throw InputError("parallel_min must be >= 1");
+}
+
+void Record::clear() {
+  step.clear(), time.clear(), kinetic.clear(), unbalanced.clear(), coordination.clear();
+  wall.clear(), servo_stress.clear();
+}
+
+World::World(const Params& p) : params_(p) {
+  params_.check();
+  mat_pw_.modulus = 5e9;
+  first_.push_back(0);
+}
+
+int World::nthreads() const {
+#ifdef CLUMPCORE_OPENMP
+  return params_.threads > 0 ? params_.threads : omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
+// ---- scene ---------------------------------------------------------------------------------
+
+int World::add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta,
+                     double density) {
+  if (circles.empty()) throw InputError("clump: needs at least one circle");
+  for (const auto& c : circles)
+    if (!c.c.allFinite() || !(c.r > 0) || !std::isfinite(c.r))
+      throw InputError("clump: circles need finite centres and radii > 0");
+  if (!pos.allFinite() || !std::isfinite(theta)) throw InputError("clump: pose must be finite");
+  if (!(density > 0) || !std::isfinite(density)) throw InputError("clump: density must be > 0");
+  const double t = params_.thickness;
+  Vec2 com{0, 0};
+  double area, polar;
+  if (circles.size() == 1) {
+    com = circles[0].c;
+    area = M_PI * circles[0].r * circles[0].r;
+    polar = 0.5 * area * circles[0].r * circles[0].r;
+  } else {
+    const UnionProps u = union_properties(circles);
+    area = u.area, com = u.centroid, polar = u.polar;
+  }
+  const int b = n_bodies();
+  pos_.insert(pos_.end(), {pos.x(), pos.y(), theta});
+  vel_.insert(vel_.end(), {0.0, 0.0, 0.0});
+  frc_.insert(frc_.end(), {0.0, 0.0, 0.0});
+  mass_.push_back(density * area * t);
+  inertia_.push_back(density * polar * t);
+  double reach = 0;
+  for (const auto& c : circles) {
+    const Vec2 l = c.c - com;
+    local_.insert(local_.end(), {l.x(), l.y()});
+    world_.insert(world_.end(), {0.0, 0.0});
+    rad_.push_back(c.r);
+    owner_.push_back(b);
+    reach = std::max(reach, l.norm() + c.r);
+    if (l.norm() > 0) all_discs_ = false;
+  }
+  reach_.push_back(reach);
+  first_.push_back(static_cast<int32_t>(rad_.size()));
+  dt_valid_ = forces_valid_ = lists_valid_ = false;
+  return b;
+}
+
+int World::add_disc(Vec2 pos, double radius, double density) {
+  return add_clump({Circle{Vec2(0, 0), radius}}, pos, 0.0, density);
+}
+
+int World::add_wall(Vec2 a, Vec2 b, Vec2 velocity) {
+  Wall w;
+  w.a = a, w.b = b, w.velocity = velocity;
+  check_wall(w);
+  walls_.push_back(w);
+  dt_valid_ = forces_valid_ = lists_valid_ = false;
+  return static_cast<int>(walls_.size()) - 1;
+}
+
+int World::add_servo(const Servo& s) {
+  s.check(static_cast<int>(walls_.size()));
+  servos_.push_back(s);
+  return static_cast<int>(servos_.size()) - 1;
+}
+
+void World::set_domain(Vec2 lo, Vec2 hi) {
+  if (!lo.allFinite() || !hi.allFinite() || !(hi.x() > lo.x()) || !(hi.y() > lo.y()))
+    throw InputError("domain: need finite lo < hi");
+  lo_ = lo, hi_ = hi, domain_set_ = true;
+}
+
+void World::set_material(bool wall_pair, const Material& m) {
+  m.check(wall_pair ? "particle-wall" : "particle-particle");
+  (wall_pair ? mat_pw_ : mat_pp_) = m;
+  dt_valid_ = false;  // the next step uses it; forces of this state stand
+}
+
+// ---- time step -------------------------------------------------------------------------------
+
+double World::critical_step() {
+  // Each body against an identical partner (pebble pairs) and against a wall, normal and, with
+  // friction, shear modes. The effective mass at a contact point of a rigid body is
+  // 1/q = 1/(1/m + arm²/I); normal forces act through the pebble centre, shear at its rim.
+  const double t = params_.thickness;
+  double best = INFINITY;
+  for (int b = 0; b < n_bodies(); ++b) {
+    const double m = mass_[b], I = inertia_[b];
+    double arm_n = 0, arm_t = 0;
+    for (int p = first_[b]; p < first_[b + 1]; ++p) {
+      const double l = std::hypot(local_[2 * p], local_[2 * p + 1]);
+      arm_n = std::max(arm_n, l), arm_t = std::max(arm_t, l + rad_[p]);
+    }
+    const double qn = 1 / m + arm_n * arm_n / I, qt = 1 / m + arm_t * arm_t / I;
+    auto mode = [&](double k, double pair, double q, double beta) {
+      // pair = 2 for two identical bodies (1/m_mode = 2q, m_eff = m/2), 1 for a wall
+      const double omega = std::sqrt(k * pair * q);
+      const double beta_eff = beta * std::sqrt(m * q);
+      best = std::min(best, dem::critical_step(omega, beta_eff));
+    };
+    const double kpp = mat_pp_.modulus * t;
+    mode(kpp, 2, qn, mat_pp_.beta_n);
+    if (mat_pp_.friction > 0) mode(kpp / mat_pp_.kappa, 2, qt, mat_pp_.beta_s);
+    if (!walls_.empty()) {
+      const double kw = kn_wall(mat_pw_, t);
+      mode(kw, 1, qn, mat_pw_.beta_n);
+      if (mat_pw_.friction > 0) mode(kw / mat_pw_.kappa, 1, qt, mat_pw_.beta_s);
+    }
+  }
+  return best;
+}
+
+double World::dt() {
+  if (!dt_valid_) {
+    params_.check();
+    dt_ = params_.dt > 0 ? params_.dt : params_.safety * critical_step();
+    if (!std::isfinite(dt_)) dt_ = 0;
+    dt_valid_ = true;
+  }
+  return dt_;
+}
+
+// ---- stages ------------------------------------------------------------------------------------
+
+void World::kick(double h) {
+  const int n = n_bodies();
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+  for (int b = 0; b < n; ++b) {
+    const double im = h / mass_[b], ii = h / inertia_[b];
+    vel_[3 * b] += frc_[3 * b] * im;
+    vel_[3 * b + 1] += frc_[3 * b + 1] * im;
+    vel_[3 * b + 2] += frc_[3 * b + 2] * ii;
+  }
+}
+
+void World::drift(double h) {
+  const int n = 3 * n_bodies();
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+  for (int i = 0; i < n; ++i) pos_[i] += h * vel_[i];
+  for (auto& w : walls_) {
+    const Vec2 d = h * w.velocity;
+    w.a += d, w.b += d, w.moved += d;
+  }
+}
+
+void World::update_pebbles() {
+  const int n = n_bodies();
+  if (all_discs_) {
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+    for (int b = 0; b < n; ++b) world_[2 * b] = pos_[3 * b], world_[2 * b + 1] = pos_[3 * b + 1];
+    return;
+  }
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+  for (int b = 0; b < n; ++b) {
+    const double c = std::cos(pos_[3 * b + 2]), s = std::sin(pos_[3 * b + 2]);
+    const double x = pos_[3 * b], y = pos_[3 * b + 1];
+    for (int p = first_[b]; p < first_[b + 1]; ++p) {
+      const double lx = local_[2 * p], ly = local_[2 * p + 1];
+      world_[2 * p] = x + c * lx - s * ly;
+      world_[2 * p + 1] = y + s * lx + c * ly;
+    }
+  }
+}
+
+bool World::lists_stale() const {
+  if (!lists_valid_) return true;
+  double db = 0;
+  const int n = n_bodies();
+  for (int b = 0; b < n; ++b) {
+    const double dx = pos_[3 * b] - ref_pos_[3 * b], dy = pos_[3 * b + 1] - ref_pos_[3 * b + 1];
+    const double d = std::sqrt(dx * dx + dy * dy) +
+                     std::fabs(pos_[3 * b + 2] - ref_pos_[3 * b + 2]) * reach_[b];
+    db = std::max(db, d);
+  }
+  double dw = 0;
+  for (size_t w = 0; w < walls_.size(); ++w) dw = std::max(dw, (walls_[w].a - wall_ref_[w]).norm());
+  return 2 * db >= skin_ || db + dw >= skin_;
+}
+
+void World::rebuild_lists() {
+  const int n = n_bodies();
+  const double skin = skin_;
+  ++rebuilds_;
+  // bodies whose bounding discs come within the skin
+  std::vector<double> bx(n), by(n);
+  for (int b = 0; b < n; ++b) bx[b] = pos_[3 * b], by[b] = pos_[3 * b + 1];
+  const auto bodies = grid_.pairs(bx, by, reach_, skin, n >= params_.parallel_min ? nthreads() : 1);
+
+  // pebble pairs of those bodies within the skin
+  std::vector<int32_t> na, nb;
+  {
+    const long long nbp = static_cast<long long>(bodies.size());
+    const int nt = nthreads();
+    std::vector<std::vector<std::pair<int32_t, int32_t>>> part(nt);
+#pragma omp parallel num_threads(nt) if (nbp >= params_.parallel_min)
+    {
+      int tid = 0;
+#ifdef CLUMPCORE_OPENMP
+      tid = omp_get_thread_num();
+#endif
+      auto& mine = part[tid];
+      std::vector<int32_t> sa, sb;
+#pragma omp for schedule(static)
+      for (long long k = 0; k < nbp; ++k) {
+        const int i = bodies[k].first, j = bodies[k].second;
+        // pebbles of each body that reach the other's bounding disc
+        auto near = [&](int self, int other, std::vector<int32_t>& sel) {
+          sel.clear();
+          const double ox = pos_[3 * other], oy = pos_[3 * other + 1];
+          for (int p = first_[self]; p < first_[self + 1]; ++p) {
+            const double dx = world_[2 * p] - ox, dy = world_[2 * p + 1] - oy;
+            const double s = reach_[other] + rad_[p] + skin;
+            if (dx * dx + dy * dy < s * s) sel.push_back(p);
+          }
+        };
+        near(i, j, sa), near(j, i, sb);
+        for (int p : sa)
+          for (int q : sb) {
+            const double dx = world_[2 * q] - world_[2 * p], dy = world_[2 * q + 1] - world_[2 * p + 1];
+            const double s = rad_[p] + rad_[q] + skin;
+            if (dx * dx + dy * dy < s * s) mine.emplace_back(std::min(p, q), std::max(p, q));
+          }
+      }
+    }
+    std::vector<std::pair<int32_t, int32_t>> all;
+    for (auto& v : part) all.insert(all.end(), v.begin(), v.end());
+    std::sort(all.begin(), all.end());
+    na.resize(all.size()), nb.resize(all.size());
+    for (size_t k = 0; k < all.size(); ++k) na[k] = all[k].first, nb[k] = all[k].second;
+  }
+  std::vector<double> hist;
+  carry_history(pp_a_, pp_b_, pp_shear_, na, nb, hist);
+  pp_a_.swap(na), pp_b_.swap(nb), pp_shear_.swap(hist);
+  pp_out_.assign(4 * pp_a_.size(), 0.0);
+  pp_touch_.assign(pp_a_.size(), 0);
+  incidence(n, owner_, pp_a_, &pp_b_, inc_first_, inc_);
+
+  // pebble–wall pairs within the skin
+  std::vector<int32_t> wa, wp;
+  for (int w = 0; w < static_cast<int>(walls_.size()); ++w) {
+    const Vec2 a = walls_[w].a, e = walls_[w].b;
+    for (int b = 0; b < n; ++b) {
+      const Vec2 c(pos_[3 * b], pos_[3 * b + 1]);
+      if ((c - closest_on_segment(a, e, c)).norm() >= reach_[b] + skin) continue;
+      for (int p = first_[b]; p < first_[b + 1]; ++p) {
+        const Vec2 x(world_[2 * p], world_[2 * p + 1]);
+        if ((x - closest_on_segment(a, e, x)).norm() < rad_[p] + skin) wa.push_back(w), wp.push_back(p);
+      }
+    }
+  }
+  carry_history(pw_w_, pw_p_, pw_shear_, wa, wp, hist);
+  pw_w_.swap(wa), pw_p_.swap(wp), pw_shear_.swap(hist);
+  pw_out_.assign(4 * pw_w_.size(), 0.0);
+  pw_touch_.assign(pw_w_.size(), 0);
+  incidence(n, owner_, pw_p_, nullptr, winc_first_, winc_);
+
+  ref_pos_ = pos_;
+  wall_ref_.resize(walls_.size());
+  for (size_t w = 0; w < walls_.size(); ++w) wall_ref_[w] = walls_[w].a;
+  lists_valid_ = true;
+}
+
+void World::contact_forces(double h) {
+  const double t = params_.thickness, lim = params_.max_overlap;
+  const Material mp = mat_pp_, mw = mat_pw_;
+  int bad_pp = INT_MAX, bad_pw = INT_MAX;
+  const int npp = static_cast<int>(pp_a_.size());
+  const double* W = world_.data();
+  const double* V = vel_.data();
+  const double* X = pos_.data();
+
+  // pebble–pebble
+#pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad_pp) \
+    if (npp >= params_.parallel_min)
+  for (int k = 0; k < npp; ++k) {
+    const int p = pp_a_[k], q = pp_b_[k];
+    double* out = &pp_out_[4 * k];
+    const double dx = W[2 * q] - W[2 * p], dy = W[2 * q + 1] - W[2 * p + 1];
+    const double rp = rad_[p], rq = rad_[q], rs = rp + rq;
+    const double d2 = dx * dx + dy * dy;
+    if (d2 >= rs * rs) {
+      out[0] = out[1] = out[2] = out[3] = 0, pp_touch_[k] = 0, pp_shear_[k] = 0;
+      continue;
+    }
+    const double d = std::sqrt(d2);
+    const double overlap = rs - d;
+    if (overlap > lim * std::min(rp, rq) || !(d > 0)) bad_pp = std::min(bad_pp, k);
+    const double nx = d > 0 ? dx / d : 1.0, ny = d > 0 ? dy / d : 0.0;
+    const int i = owner_[p], j = owner_[q];
+    // contact point and lever arms
+    const double cx = W[2 * p] + nx * (rp - 0.5 * overlap), cy = W[2 * p + 1] + ny * (rp - 0.5 * overlap);
+    const double ax = cx - X[3 * i], ay = cy - X[3 * i + 1];
+    const double bx = cx - X[3 * j], by = cy - X[3 * j + 1];
+    // velocity of j relative to i at the contact
+    const double vx = (V[3 * j] - V[3 * j + 2] * by) - (V[3 * i] - V[3 * i + 2] * ay);
+    const double vy = (V[3 * j + 1] + V[3 * j + 2] * bx) - (V[3 * i + 1] + V[3 * i + 2] * ax);
+    const double vn = vx * nx + vy * ny, vt = -vx * ny + vy * nx;
+    const double mi = mass_[i], mj = mass_[j];
+    const double kn = kn_pebbles(mp, t, rp, rq);
+    const ContactForce f = linear_contact(mp, kn, mi * mj / (mi + mj), overlap, vn, vt, h, pp_shear_[k]);
+    const double fx = f.fn * nx - f.ft * ny, fy = f.fn * ny + f.ft * nx;  // on j
+    out[0] = fx, out[1] = fy;
+    out[2] = -crs(ax, ay, fx, fy), out[3] = crs(bx, by, fx, fy);
+    pp_touch_[k] = 1;
+  }
+
+  // pebble–wall
+  const int npw = static_cast<int>(pw_w_.size());
+#pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad_pw) \
+    if (npw >= params_.parallel_min)
+  for (int k = 0; k < npw; ++k) {
+    const Wall& wl = walls_[pw_w_[k]];
+    const int p = pw_p_[k], i = owner_[p];
+    double* out = &pw_out_[4 * k];
+    const Vec2 x(W[2 * p], W[2 * p + 1]);
+    const Vec2 c0 = closest_on_segment(wl.a, wl.b, x);
+    const double dx = x.x() - c0.x(), dy = x.y() - c0.y(), r = rad_[p];
+    const double d2 = dx * dx + dy * dy;
+    if (d2 >= r * r) {
+      out[0] = out[1] = out[2] = out[3] = 0, pw_touch_[k] = 0, pw_shear_[k] = 0;
+      continue;
+    }
+    const double d = std::sqrt(d2), overlap = r - d;
+    if (overlap > lim * r || !(d > 0)) bad_pw = std::min(bad_pw, k);
+    const double nx = d > 0 ? dx / d : 0.0, ny = d > 0 ? dy / d : 1.0;  // wall → pebble
+    const double cx = x.x() - nx * (r - 0.5 * overlap), cy = x.y() - ny * (r - 0.5 * overlap);
+    const double bx = cx - X[3 * i], by = cy - X[3 * i + 1];
+    const double vx = (V[3 * i] - V[3 * i + 2] * by) - wl.velocity.x();
+    const double vy = (V[3 * i + 1] + V[3 * i + 2] * bx) - wl.velocity.y();
+    const double vn = vx * nx + vy * ny, vt = -vx * ny + vy * nx;
+    const double kn = kn_wall(mw, t);
+    const ContactForce f = linear_contact(mw, kn, mass_[i], overlap, vn, vt, h, pw_shear_[k]);
+    const double fx = f.fn * nx - f.ft * ny, fy = f.fn * ny + f.ft * nx;  // on the pebble
+    // the servo's view of this contact: force change per unit wall displacement in one step
+    const double cn = 2.0 * mw.beta_n * std::sqrt(mass_[i] * kn);
+    out[0] = fx, out[1] = fy, out[2] = crs(bx, by, fx, fy), out[3] = kn + (h > 0 ? cn / h : 0.0);
+    pw_touch_[k] = 1;
+  }
+  if (bad_pp != INT_MAX) fail_overlap(bad_pp, false);
+  if (bad_pw != INT_MAX) fail_overlap(bad_pw, true);
+}
+
+void World::fail_overlap(int k, bool wall) const {
+  std::ostringstream s;
+  if (wall) {
+    const int p = pw_p_[k];
+    const Vec2 x(world_[2 * p], world_[2 * p + 1]);
+    const Wall& w = walls_[pw_w_[k]];
+    const double ov = rad_[p] - (x - closest_on_segment(w.a, w.b, x)).norm();
+    s << "blow-up at step " << step_ << ": body " << owner_[p] << " overlaps wall " << pw_w_[k]
+      << " by " << ov / rad_[p] * 100 << "% of its pebble radius (limit "
+      << params_.max_overlap * 100 << "%); the time step is too large for the stiffness";
+    throw SimulationError(s.str(), owner_[p], step_);
+  }
+  const int p = pp_a_[k], q = pp_b_[k];
+  const double d = std::hypot(world_[2 * q] - world_[2 * p], world_[2 * q + 1] - world_[2 * p + 1]);
+  const double ov = rad_[p] + rad_[q] - d;
+  s << "blow-up at step " << step_ << ": bodies " << owner_[p] << " and " << owner_[q]
+    << " overlap by " << ov / std::min(rad_[p], rad_[q]) * 100
+    << "% of the smaller pebble radius (limit " << params_.max_overlap * 100
+    << "%); the time step is too large for the stiffness, or bodies were placed overlapping";
+  throw SimulationError(s.str(), owner_[p], step_);
+}
+
+void World::body_forces() {
+  const int n = n_bodies();
+  const Vec2 g = params_.gravity;
+  const double ld = params_.local_damping;
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+  for (int b = 0; b < n; ++b) {
+    double fx = mass_[b] * g.x(), fy = mass_[b] * g.y(), tz = 0;
+    for (int e = inc_first_[b]; e < inc_first_[b + 1]; ++e) {
+      const int code = inc_[e], k = code >> 1;
+      const double* o = &pp_out_[4 * k];
+      if (code & 1) fx += o[0], fy += o[1], tz += o[3];
+      else fx -= o[0], fy -= o[1], tz += o[2];
+    }
+    for (int e = winc_first_[b]; e < winc_first_[b + 1]; ++e) {
+      const double* o = &pw_out_[4 * (winc_[e] >> 1)];
+      fx += o[0], fy += o[1], tz += o[2];
+    }
+    if (ld > 0) {
+      // Cundall: each component reduced by a·|F| against the velocity
+      auto damp = [&](double f, double v) { return v != 0 ? f - ld * std::fabs(f) * (v > 0 ? 1 : -1) : f; };
+      fx = damp(fx, vel_[3 * b]), fy = damp(fy, vel_[3 * b + 1]), tz = damp(tz, vel_[3 * b + 2]);
+    }
+    frc_[3 * b] = fx, frc_[3 * b + 1] = fy, frc_[3 * b + 2] = tz;
+  }
+  // walls: pebble forces summed in list order
+  for (auto& w : walls_) w.force = Vec2(0, 0), w.contacts = 0, w.stiffness = 0;
+  for (size_t k = 0; k < pw_w_.size(); ++k) {
+    if (!pw_touch_[k]) continue;
+    Wall& w = walls_[pw_w_[k]];
+    w.force -= Vec2(pw_out_[4 * k], pw_out_[4 * k + 1]);
+    w.contacts += 1, w.stiffness += pw_out_[4 * k + 3];
+  }
+}
+
+void World::servo_control() {
+  for (auto& s : servos_) {
+    double k = 0;
+    for (int w : s.walls) k += walls_[w].stiffness;
+    s.stress = servo_stress(s, walls_, params_.thickness);
+    if (!s.active) continue;
+    const Vec2 v = servo_speed(s, s.stress, k, params_.thickness, dt_) * s.direction;
+    for (int w : s.walls) walls_[w].velocity = v;
+  }
+}
+
+void World::check_state() {
+  const int n = n_bodies();
+  int bad = INT_MAX, out = INT_MAX;
+  const Vec2 lo = lo_, hi = hi_;
+#pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad, out) \
+    if (n >= params_.parallel_min)
+  for (int b = 0; b < n; ++b) {
+    const double* x = &pos_[3 * b];
+    const double* v = &vel_[3 * b];
+    if (!(std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]) &&
+          std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2])))
+      bad = std::min(bad, b);
+    else if (x[0] < lo.x() || x[0] > hi.x() || x[1] < lo.y() || x[1] > hi.y())
+      out = std::min(out, b);
+  }
+  std::ostringstream s;
+  if (bad != INT_MAX) {
+    s << "blow-up at step " << step_ << ": body " << bad
+      << " has a non-finite position or velocity";
+    throw SimulationError(s.str(), bad, step_);
+  }
+  if (out != INT_MAX) {
+    s << "body " << out << " left the domain [" << lo.x() << ", " << hi.x() << "] x ["
+      << lo.y() << ", " << hi.y() << "] at step " << step_ << " (at " << pos_[3 * out] << ", "
+      << pos_[3 * out + 1] << ")";
+    throw SimulationError(s.str(), out, step_);
+  }
+}
+
+void World::prepare() {
+  params_.check();
+  if (n_bodies() == 0) throw InputError("world: no bodies to simulate");
+  dt();
+  if (!(dt_ > 0)) throw InputError("world: no finite time step (check masses and stiffness)");
+  if (params_.skin > 0) {
+    skin_ = params_.skin;
+  } else {
+    std::vector<double> r = rad_;
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    skin_ = 0.5 * r[r.size() / 2];
+  }
+  if (!domain_set_) {
+    // the scene's box, grown by its size on every side
+    Vec2 lo(pos_[0], pos_[1]), hi = lo;
+    for (int b = 0; b < n_bodies(); ++b) {
+      const Vec2 x(pos_[3 * b], pos_[3 * b + 1]);
+      lo = lo.cwiseMin(x - Vec2::Constant(reach_[b])), hi = hi.cwiseMax(x + Vec2::Constant(reach_[b]));
+    }
+    for (const auto& w : walls_) lo = lo.cwiseMin(w.a.cwiseMin(w.b)), hi = hi.cwiseMax(w.a.cwiseMax(w.b));
+    const double size = std::max(hi.x() - lo.x(), hi.y() - lo.y());
+    lo_ = lo - Vec2::Constant(size), hi_ = hi + Vec2::Constant(size), domain_set_ = true;
+  }
+  if (!forces_valid_) {
+    update_pebbles();
+    if (lists_stale()) rebuild_lists();
+    contact_forces(0.0);  // forces of the current state; shear springs not advanced
+    body_forces();
+    forces_valid_ = true;
+  }
+}
+
+void World::step(long long n) {
+  if (n < 0) throw InputError("step: n must be >= 0");
+  prepare();
+  for (long long s = 0; s < n; ++s) {
+    kick(0.5 * dt_);
+    drift(dt_);
+    update_pebbles();
+    if (lists_stale()) rebuild_lists();
+    contact_forces(dt_);
+    body_forces();
+    kick(0.5 * dt_);
+    servo_control();
+    ++step_;
+    time_ += dt_;
+    check_state();
+    if (rec_.every > 0 && step_ % rec_.every == 0) take_sample();
+  }
+}
+
+// ---- diagnostics -------------------------------------------------------------------------------
+
+Energy World::energy() const {
+  Energy e;
+  const Vec2 g = params_.gravity;
+  for (int b = 0; b < n_bodies(); ++b) {
+    const double* v = &vel_[3 * b];
+    e.kinetic += 0.5 * mass_[b] * (v[0] * v[0] + v[1] * v[1]) + 0.5 * inertia_[b] * v[2] * v[2];
+    e.potential -= mass_[b] * (g.x() * pos_[3 * b] + g.y() * pos_[3 * b + 1]);
+  }
+  const double t = params_.thickness;
+  auto spring = [&](const Material& m, double kn, double overlap, double shear) {
+    double en = 0.5 * kn * overlap * overlap;
+    if (m.friction > 0) en += 0.5 * shear * shear / (kn / m.kappa);
+    return en;
+  };
+  for (size_t k = 0; k < pp_a_.size(); ++k) {
+    const int p = pp_a_[k], q = pp_b_[k];
+    const double d = std::hypot(world_[2 * q] - world_[2 * p], world_[2 * q + 1] - world_[2 * p + 1]);
+    const double ov = rad_[p] + rad_[q] - d;
+    if (ov > 0) e.elastic += spring(mat_pp_, kn_pebbles(mat_pp_, t, rad_[p], rad_[q]), ov, pp_shear_[k]);
+  }
+  for (size_t k = 0; k < pw_w_.size(); ++k) {
+    const int p = pw_p_[k];
+    const Wall& w = walls_[pw_w_[k]];
+    const Vec2 x(world_[2 * p], world_[2 * p + 1]);
+    const double ov = rad_[p] - (x - closest_on_segment(w.a, w.b, x)).norm();
+    if (ov > 0) e.elastic += spring(mat_pw_, kn_wall(mat_pw_, t), ov, pw_shear_[k]);
+  }
+  return e;
+}
+
+int World::contacts() const {
+  int c = 0;
+  for (uint8_t t : pp_touch_) c += t;
+  for (uint8_t t : pw_touch_) c += t;
+  return c;
+}
+
+double World::unbalanced_ratio() const {
+  // mean |net force| over bodies / mean |contact force| over contacts
+  double net = 0, con = 0;
+  int nc = 0;
+  for (int b = 0; b < n_bodies(); ++b) net += std::hypot(frc_[3 * b], frc_[3 * b + 1]);
+  for (size_t k = 0; k < pp_a_.size(); ++k)
+    if (pp_touch_[k]) con += std::hypot(pp_out_[4 * k], pp_out_[4 * k + 1]), ++nc;
+  for (size_t k = 0; k < pw_w_.size(); ++k)
+    if (pw_touch_[k]) con += std::hypot(pw_out_[4 * k], pw_out_[4 * k + 1]), ++nc;
+  if (nc == 0 || con == 0) return n_bodies() > 0 ? INFINITY : 0.0;
+  return (net / n_bodies()) / (con / nc);
+}
+
+double World::coordination() const {
+  // distinct touching body pairs (several pebble contacts between two bodies count once)
+  std::vector<std::pair<int32_t, int32_t>> bp;
+  for (size_t k = 0; k < pp_a_.size(); ++k)
+    if (pp_touch_[k])
+      bp.emplace_back(owner_[pp_a_[k]], owner_[pp_b_[k]]);
+  std::sort(bp.begin(), bp.end());
+  const auto n = std::unique(bp.begin(), bp.end()) - bp.begin();
+  return n_bodies() > 0 ? 2.0 * static_cast<double>(n) / n_bodies() : 0.0;
+}
+
+void World::take_sample() {
+  rec_.step.push_back(step_);
+  rec_.time.push_back(time_);
+  rec_.kinetic.push_back(energy().kinetic);
+  rec_.unbalanced.push_back(unbalanced_ratio());
+  rec_.coordination.push_back(coordination());
+  for (const auto& w : walls_)
+    rec_.wall.insert(rec_.wall.end(), {w.force.x(), w.force.y(), w.moved.x(), w.moved.y()});
+  for (const auto& s : servos_) rec_.servo_stress.push_back(s.stress);
+}
+
+uint64_t World::state_hash() const {
+  // FNV-1a over the bytes of the state
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::vector<double>& v) {
+    for (double d : v) {
+      uint64_t u;
+      std::memcpy(&u, &d, 8);
+      for (int i = 0; i < 8; ++i) h = (h ^ ((u >> (8 * i)) & 0xff)) * 1099511628211ull;
+    }
+  };
+  mix(pos_), mix(vel_), mix(frc_), mix(pp_shear_), mix(pw_shear_);
+  for (const auto& w : walls_) mix({w.a.x(), w.a.y(), w.velocity.x(), w.velocity.y()});
+  return h;
+}
+
+}  // namespace clumpcore::dem
