@@ -58,8 +58,10 @@ void settle(World& w, long long chunk, int rounds, double ratio) {
 
 TEST_CASE("two discs, normal impact: restitution and contact time of the spring-dashpot") {
   for (double beta : {0.1, 0.5, 0.8}) {
+    // the error is O(beta·omega·dt) and depends on where in a step the contact starts; at
+    // safety 0.005 it is under 1 % for any phase (bench_dem.py tabulates it)
     Params p;
-    p.gravity = {0, 0}, p.safety = 0.02;
+    p.gravity = {0, 0}, p.safety = 0.005;
     World w(p);
     w.set_material(false, frictionless(beta));
     const double r = 1 * mm, v0 = 0.1;
@@ -68,7 +70,7 @@ TEST_CASE("two discs, normal impact: restitution and contact time of the spring-
     w.vel_[0] = v0, w.vel_[3] = -v0;
     // gap history, to find contact start and end by linear interpolation
     double prev_gap = 2e-6, t_on = -1, t_off = -1;
-    for (int i = 0; i < 200000 && t_off < 0; ++i) {
+    for (int i = 0; i < 2000000 && t_off < 0; ++i) {
       w.step(1);
       const double gap = (w.pos_[3] - w.pos_[0]) - 2 * r;
       const double t1 = w.time(), t0 = t1 - w.dt();

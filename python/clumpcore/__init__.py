@@ -1,8 +1,9 @@
 """clumpcore: soil grain images to DEM clumps.
 
 Stages (see DESIGN.md): grain images -> shape measurement -> clumps -> library -> specimen ->
-DEM. Implemented so far: reading grains, measuring their size, sphericity and roundness, and
-turning them into corner-preserving clumps, clump libraries, and virtual specimens.
+DEM. Implemented so far: reading grains, measuring their size, sphericity and roundness,
+turning them into corner-preserving clumps, clump libraries and virtual specimens, and the 2D
+DEM engine (``clumpcore.dem``).
 """
 from ._core import InputError, ComputeError  # noqa: F401
 from .image import Grain, GrainSet, read_grains, grains_from_mask
@@ -13,6 +14,7 @@ from .psd import RosinRammler, TabulatedPSD, fractions
 from .sampling import ShapeDistribution
 from .specimen import Specimen, make_specimen, PRESETS
 from . import synthetic
+from . import dem
 
 __version__ = "0.1.0"
 
@@ -21,5 +23,5 @@ __all__ = [
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
     "Clump", "make_clump", "clump_params", "ClumpLibrary",
     "RosinRammler", "TabulatedPSD", "fractions", "ShapeDistribution", "Specimen", "make_specimen", "PRESETS",
-    "synthetic", "InputError", "ComputeError", "__version__",
+    "synthetic", "dem", "InputError", "ComputeError", "__version__",
 ]

@@ -109,7 +109,7 @@ int World::add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta,
   frc_.insert(frc_.end(), {0.0, 0.0, 0.0});
   mass_.push_back(density * area * t);
   inertia_.push_back(density * polar * t);
-  double reach = 0;
+  double reach = 0, arm = 0;
   for (const auto& c : circles) {
     const Vec2 l = c.c - com;
     local_.insert(local_.end(), {l.x(), l.y()});
@@ -117,9 +117,11 @@ int World::add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta,
     rad_.push_back(c.r);
     owner_.push_back(b);
     reach = std::max(reach, l.norm() + c.r);
+    arm = std::max(arm, l.norm());
     if (l.norm() > 0) all_discs_ = false;
   }
   reach_.push_back(reach);
+  arm_.push_back(arm);
   first_.push_back(static_cast<int32_t>(rad_.size()));
   dt_valid_ = forces_valid_ = lists_valid_ = false;
   return b;
@@ -249,7 +251,7 @@ bool World::lists_stale() const {
   for (int b = 0; b < n; ++b) {
     const double dx = pos_[3 * b] - ref_pos_[3 * b], dy = pos_[3 * b + 1] - ref_pos_[3 * b + 1];
     const double d = std::sqrt(dx * dx + dy * dy) +
-                     std::fabs(pos_[3 * b + 2] - ref_pos_[3 * b + 2]) * reach_[b];
+                     std::fabs(pos_[3 * b + 2] - ref_pos_[3 * b + 2]) * arm_[b];
     db = std::max(db, d);
   }
   double dw = 0;

@@ -100,6 +100,7 @@ class World {
   int n_pebbles() const { return static_cast<int>(rad_.size()); }
   std::vector<double> pos_, vel_, frc_;          // 3 per body: x, y, theta
   std::vector<double> mass_, inertia_, reach_;   // per body; reach: bounding radius
+  std::vector<double> arm_;                      // per body: farthest pebble centre from the COM
   std::vector<int32_t> first_;                   // pebbles of body b: first_[b] .. first_[b+1]
   std::vector<double> local_, world_, rad_;      // per pebble (local/world: 2 each)
   std::vector<int32_t> owner_;

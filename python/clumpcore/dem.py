@@ -1,0 +1,245 @@
+"""2D DEM of rigid clumps: the Python face of the C++ ``World``.
+
+The world steps in C++ (``World.step(n)`` releases the GIL); this module adds keyword
+materials, boxes of walls, a progress bar for long runs, named recorder output and the scenes
+that the tests and ``bench/bench_dem.py`` share. Units are SI (m, kg, s, N, Pa); bodies have an
+out-of-plane thickness (default 1 mm) so that mass = density · area · thickness and a stress is
+force / (length · thickness).
+
+Contact model (DESIGN.md): pebble-pebble normal stiffness kn = E*·t·2·r_min/(r1+r2),
+pebble-wall kn = 2·E*_w·t, ks = kn/kappa, viscous dashpots 2·beta·sqrt(m_eff·k) from the
+bodies' masses, Coulomb limit on the total shear force, incremental shear spring with history.
+No tension clamp on the normal force, so the restitution of a binary impact is exactly
+exp(-pi·beta/sqrt(1-beta²)).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from . import _core
+from ._core import Material, SimulationError  # noqa: F401
+from ._io import isatty
+
+__all__ = ["World", "Material", "SimulationError", "PAPER", "clump_circles", "Scene", "rain_scene",
+           "disc_scene", "circles_of"]
+
+_MATERIAL_FIELDS = ("modulus", "kappa", "friction", "beta_n", "beta_s")
+
+#: The paper's values (DESIGN.md); friction is set per stage.
+PAPER = {
+    "density": 2650.0,
+    "particle": dict(modulus=5e8, kappa=1.5, friction=0.0, beta_n=0.5, beta_s=0.5),
+    "wall": dict(modulus=5e9, kappa=1.5, friction=0.0, beta_n=0.5, beta_s=0.5),
+}
+
+
+class World(_core.World):
+    """A 2D DEM world of rigid clumps and line walls.
+
+    Parameters mirror ``DemParams``: ``thickness`` (m), ``gravity`` (m/s²), ``safety`` (the
+    step is ``safety`` × the critical step of the stiffest single contact, damping included),
+    ``dt`` (fixed step, 0 = automatic), ``skin`` (neighbour-list skin, m; 0 = half the median
+    pebble radius), ``local_damping`` (Cundall), ``max_overlap`` (blow-up threshold as a
+    fraction of the pebble radius), ``threads`` (0 = all cores; results do not depend on it).
+
+    State arrays (``positions``, ``velocities``, ``forces``: n × 3 of x, y, theta) are numpy
+    views into the C++ state: writes go straight to the simulation. Fetch them again after
+    adding bodies.
+    """
+
+    def __init__(self, *, thickness: float = 1e-3, gravity: Sequence[float] = (0.0, -9.81),
+                 safety: float = 0.25, dt: float = 0.0, skin: float = 0.0,
+                 local_damping: float = 0.0, max_overlap: float = 0.5, threads: int = 0,
+                 density: float = PAPER["density"]):
+        p = _core.DemParams()
+        p.thickness, p.gravity, p.safety, p.dt, p.skin = thickness, tuple(gravity), safety, dt, skin
+        p.local_damping, p.max_overlap, p.threads = local_damping, max_overlap, threads
+        super().__init__(p)
+        if not density > 0:
+            raise _core.InputError(f"density must be > 0, got {density}")
+        self.density = float(density)
+        self.set_material("particle", **PAPER["particle"])
+        self.set_material("wall", **PAPER["wall"])
+
+    # ---- materials --------------------------------------------------------------------------
+    def set_material(self, kind: str, material: Material | None = None, **fields: float) -> Material:
+        """Set the particle-particle (``"particle"``) or particle-wall (``"wall"``) contact
+        parameters; keywords change only the named fields (modulus, kappa, friction, beta_n,
+        beta_s). Takes effect from the next step, so stages can switch friction."""
+        m = material if material is not None else super().material(kind)
+        for k, v in fields.items():
+            if k not in _MATERIAL_FIELDS:
+                raise _core.InputError(f"unknown material field {k!r}; use one of {_MATERIAL_FIELDS}")
+            setattr(m, k, float(v))
+        super().set_material(kind, m)
+        return m
+
+    # ---- scene ------------------------------------------------------------------------------
+    def add_disc(self, x: float, y: float, radius: float, density: float | None = None) -> int:
+        return super().add_disc(x, y, radius, self.density if density is None else density)
+
+    def add_clump(self, circles, x: float, y: float, theta: float = 0.0,
+                  density: float | None = None) -> int:
+        """A rigid clump from circles (n × 3: x, y, r in m, any frame); its centre of mass (of
+        the exact union) goes to (x, y), rotated by theta."""
+        return super().add_clump(np.asarray(circles, dtype=float), x, y, theta,
+                                 self.density if density is None else density)
+
+    def add_box(self, width: float, height: float, origin: Sequence[float] = (0.0, 0.0),
+                lid: bool = True) -> dict[str, int]:
+        """Four (or, without lid, three) walls around [x0, x0+width] × [y0, y0+height]."""
+        x0, y0 = origin
+        ids = {"bottom": self.add_wall((x0, y0), (x0 + width, y0)),
+               "right": self.add_wall((x0 + width, y0), (x0 + width, y0 + height)),
+               "left": self.add_wall((x0, y0 + height), (x0, y0))}
+        if lid:
+            ids["top"] = self.add_wall((x0 + width, y0 + height), (x0, y0 + height))
+        return ids
+
+    # ---- running ----------------------------------------------------------------------------
+    def run(self, n: int, progress: bool | None = None, chunk: int = 20000, desc: str = "dem") -> None:
+        """``step(n)`` in chunks, with a progress bar when ``progress`` (default: on a tty)."""
+        n = int(n)
+        if n < 0:
+            raise _core.InputError(f"run: n must be >= 0, got {n}")
+        show = isatty() if progress is None else progress
+        bar = None
+        if show:
+            from tqdm.auto import tqdm
+            bar = tqdm(total=n, desc=desc, unit="step", unit_scale=True)
+        done = 0
+        try:
+            while done < n:
+                k = min(chunk, n - done)
+                self.step(k)
+                done += k
+                if bar is not None:
+                    bar.update(k)
+        finally:
+            if bar is not None:
+                bar.close()
+
+    def settle(self, ratio: float = 1e-4, max_steps: int = 10_000_000, chunk: int = 5000) -> int:
+        """Step until the unbalanced-force ratio is below ``ratio``; returns the steps taken.
+        Raises SimulationError if it never gets there."""
+        taken = 0
+        while taken < max_steps:
+            self.step(chunk)
+            taken += chunk
+            if self.unbalanced_ratio() < ratio:
+                return taken
+        raise SimulationError(f"did not settle to an unbalanced ratio of {ratio} in {max_steps} "
+                              f"steps (now {self.unbalanced_ratio():.3g})")
+
+    def history(self) -> dict[str, np.ndarray]:
+        """Recorder samples (set ``record_every`` first): step, time, kinetic,
+        unbalanced, coordination, wall_force (k × walls × 2), wall_moved (k × walls × 2),
+        servo_stress (k × servos)."""
+        r = self.record()
+        w = r["wall"]
+        return {"step": r["step"], "time": r["time"], "kinetic": r["kinetic"],
+                "unbalanced": r["unbalanced"], "coordination": r["coordination"],
+                "wall_force": w[:, :, 0:2], "wall_moved": w[:, :, 2:4],
+                "servo_stress": r["servo_stress"]}
+
+
+# ---- shared scenes (tests and benchmarks) --------------------------------------------------
+
+def clump_circles(n_pebbles: int, length: float, rng: np.random.Generator) -> np.ndarray:
+    """An elongated clump of ``n_pebbles`` overlapping circles along a gently curved spine,
+    ``length`` long (m), radii varying ±30 % (a stand-in for library clumps in scenes)."""
+    if n_pebbles < 1:
+        raise _core.InputError("a clump needs at least one pebble")
+    if n_pebbles == 1:
+        return np.array([[0.0, 0.0, 0.5 * length]])
+    s = np.linspace(-0.5, 0.5, n_pebbles)
+    bend = rng.uniform(-0.15, 0.15)
+    r0 = length / (n_pebbles + 1) * 1.2
+    r = r0 * rng.uniform(0.7, 1.3, n_pebbles)
+    x = s * (length - 2 * r0)
+    y = bend * length * (s ** 2 - 1 / 12)
+    return np.column_stack([x, y, r])
+
+
+@dataclass
+class Scene:
+    world: World
+    n_clumps: int
+    n_pebbles: int
+    width: float
+    height: float
+
+
+def rain_scene(n_clumps: int = 2500, pebbles: int = 8, size: float = 1e-3, seed: int = 0,
+               aspect: float = 1.0, threads: int = 0, safety: float = 0.25,
+               friction: float = 0.3, skin: float = 0.0) -> Scene:
+    """Clumps on a jittered lattice in a box (each clump, at any rotation, fits its lattice
+    cell): the scene the benchmark packs and runs (same layout in LAMMPS) and the tests check.
+    ``size`` is each clump's length (m); ``aspect`` is the lattice's columns / rows."""
+    rng = np.random.default_rng(seed)
+    pitch = 1.15 * size
+    cols = max(1, int(round(np.sqrt(n_clumps * aspect))))
+    rows = -(-n_clumps // cols)
+    width = (cols + 1) * pitch
+    height = (rows + 2) * pitch
+    w = World(safety=safety, skin=skin, threads=threads)
+    w.set_material("particle", friction=friction)
+    w.set_material("wall", friction=friction)
+    w.add_box(width, height)
+    for i in range(n_clumps):
+        c = clump_circles(pebbles, size, rng)
+        x = pitch * (1 + i % cols) + rng.uniform(-0.05, 0.05) * size
+        y = pitch * (1 + i // cols)
+        w.add_clump(c, x, y, rng.uniform(0, np.pi))
+    return Scene(w, n_clumps, w.n_pebbles, width, height)
+
+
+def pack(world: World, g_boost: float = 1000.0, ratio: float = 1e-3, chunk: int = 5000,
+         max_steps: int = 3_000_000) -> int:
+    """Pack a scene densely and quickly: fall and settle under ``g_boost`` × gravity with
+    local damping, then bring gravity back in steps of 10 (settling each time) and remove
+    the local damping. Returns the steps taken."""
+    p = world.params
+    g0, ld0 = p.gravity, p.local_damping
+    taken = 0
+    factor = g_boost
+    while True:
+        p.gravity = (g0[0] * factor, g0[1] * factor)
+        p.local_damping = 0.7
+        world.params = p
+        taken += world.settle(ratio, max_steps - taken, chunk)
+        if factor <= 1:
+            break
+        factor = max(1.0, factor / 10)
+    p.gravity, p.local_damping = g0, ld0
+    world.params = p
+    return taken
+
+
+def disc_scene(n: int, radius: float = 0.5e-3, seed: int = 0, spread: float = 0.2,
+               threads: int = 0, friction: float = 0.3) -> Scene:
+    """Discs (radii ± ``spread``) on a jittered lattice in a box: the disc fast path."""
+    rng = np.random.default_rng(seed)
+    pitch = 2.3 * radius * (1 + spread)
+    cols = max(1, int(np.sqrt(n)))
+    rows = -(-n // cols)
+    width, height = (cols + 1) * pitch, (rows + 2) * pitch
+    w = World(threads=threads)
+    w.set_material("particle", friction=friction)
+    w.set_material("wall", friction=friction)
+    w.add_box(width, height)
+    for i in range(n):
+        w.add_disc(pitch * (1 + i % cols), pitch * (1 + i // cols),
+                   radius * rng.uniform(1 - spread, 1 + spread))
+    return Scene(w, n, n, width, height)
+
+
+def circles_of(world: World, body: int) -> np.ndarray:
+    """World-frame circles (n × 3) of one body, from the pebble arrays."""
+    owner = world.pebble_body
+    sel = np.flatnonzero(owner == body)
+    return np.column_stack([world.pebble_positions[sel], world.pebble_radii[sel]])
+

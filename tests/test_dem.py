@@ -1,0 +1,168 @@
+"""clumpcore.dem through the Python API (the physics is verified natively in
+cpp/tests/test_dem_*.cpp; these tests check the same laws end to end through the bindings)."""
+import math
+
+import numpy as np
+import pytest
+
+import clumpcore as cc
+from clumpcore import dem
+
+MM = 1e-3
+
+
+def two_discs(beta, safety=0.005):
+    # restitution error is O(beta·omega·dt) and depends on where in a step the contact starts:
+    # safety 0.005 keeps it under 1 % for any phase (bench_dem.py tabulates it)
+    w = dem.World(gravity=(0, 0), safety=safety)
+    w.set_material("particle", friction=0.0, beta_n=beta)
+    w.add_disc(-MM - 1e-6, 0, MM)
+    w.add_disc(MM + 1e-6, 0, MM)
+    v = w.velocities
+    v[0, 0], v[1, 0] = 0.1, -0.1
+    return w
+
+
+def test_defaults_are_the_papers_materials():
+    w = dem.World()
+    p, q = w.material("particle"), w.material("wall")
+    assert (p.modulus, p.kappa, p.beta_n, p.beta_s) == (5e8, 1.5, 0.5, 0.5)
+    assert q.modulus == 5e9
+    assert w.density == 2650.0
+    assert w.params.thickness == 1e-3
+    m = w.set_material("particle", friction=0.5)
+    assert m.friction == 0.5 and w.material("particle").friction == 0.5
+    assert w.material("particle").modulus == 5e8  # other fields kept
+    with pytest.raises(cc.InputError, match="unknown material field"):
+        w.set_material("particle", mu=0.3)
+    with pytest.raises(cc.InputError, match="particle"):
+        w.set_material("grain", friction=0.3)
+    with pytest.raises(cc.InputError, match="beta_n"):
+        w.set_material("wall", beta_n=1.5)
+
+
+@pytest.mark.parametrize("beta", [0.2, 0.5])
+def test_restitution_of_a_binary_impact(beta):
+    w = two_discs(beta)
+    m, k = w.masses[0], 5e8 * 1e-3
+    tc = math.pi / (math.sqrt(k / (m / 2)) * math.sqrt(1 - beta ** 2))
+    w.step(int((2e-6 / 0.2 + 2 * tc) / w.dt))  # approach, contact, and some flight
+    v = w.velocities
+    e = (v[1, 0] - v[0, 0]) / 0.2
+    assert e == pytest.approx(math.exp(-math.pi * beta / math.sqrt(1 - beta ** 2)), rel=0.01)
+    assert w.contacts() == 0
+
+
+def test_views_write_through_and_free_flight_is_exact():
+    w = dem.World(gravity=(0, 0))
+    b = w.add_clump([[0, 0, MM], [1.2 * MM, 0, 0.5 * MM]], 0.0, 0.0, 0.3)
+    w.velocities[b] = (0.01, -0.02, 5.0)
+    w.step(1000)
+    x, y, th = w.positions[b]
+    assert x == pytest.approx(0.01 * w.time, rel=1e-12)
+    assert y == pytest.approx(-0.02 * w.time, rel=1e-12)
+    assert th == pytest.approx(0.3 + 5.0 * w.time, rel=1e-12)
+    # the world-frame circles follow the pose
+    c = dem.circles_of(w, b)
+    d = np.hypot(*(c[1, :2] - c[0, :2]))
+    assert c[:, 2].tolist() == [MM, 0.5 * MM]
+    assert d == pytest.approx(1.2 * MM, rel=1e-12)
+
+
+def test_mass_and_inertia_from_the_exact_union():
+    circles = np.array([[0, 0, MM], [0.8 * MM, 0.2 * MM, 0.7 * MM]])
+    area, cx, cy, polar = cc._core.union_properties(circles)
+    w = dem.World()
+    w.add_clump(circles, 0, 0)
+    assert w.masses[0] == pytest.approx(2650 * area * 1e-3, rel=1e-12)
+    assert w.inertias[0] == pytest.approx(2650 * polar * 1e-3, rel=1e-12)
+    # pebbles are stored about the centre of mass
+    assert np.allclose(w.pebble_local[0], [-cx, -cy], atol=1e-15)
+
+
+def test_recorder_and_servo_hold_a_stress():
+    sc = dem.disc_scene(60, radius=0.5 * MM, seed=1)
+    w = sc.world
+    dem.pack(w)
+    top = float((w.positions[:, 1]).max() + 0.6 * MM)
+    lid = w.add_wall((0, top), (sc.width, top))
+    w.add_servo([lid], (0, -1), 20e3, sc.width, vmax=0.05)
+    w.record_every = 500
+    w.run(40_000, progress=False)
+    h = w.history()
+    n = len(h["step"])
+    assert n == 80 and h["step"][-1] == w.steps_done
+    assert h["wall_force"].shape == (n, w.n_walls, 2)
+    assert h["servo_stress"].shape == (n, 1)
+    assert h["servo_stress"][-1, 0] == pytest.approx(20e3, rel=0.01)
+    assert w.wall_forces()[lid, 1] == pytest.approx(20e3 * sc.width * 1e-3, rel=0.01)
+    assert h["wall_moved"][-1, lid, 1] < 0  # the lid came down
+    assert np.all(np.isfinite(h["kinetic"])) and np.all(h["coordination"] >= 0)
+
+
+def test_blow_up_names_the_body_and_the_step():
+    w = dem.World(gravity=(0, -1e4), safety=1.3)
+    w.set_material("wall", friction=0.0)
+    w.add_disc(0, 0, MM)
+    w.add_wall((-MM, -MM), (MM, -MM))
+    w.positions[0, 1] = -1e-9
+    with pytest.raises(dem.SimulationError) as e:
+        w.step(50_000)
+    assert isinstance(e.value, RuntimeError)
+    assert e.value.body == 0 and e.value.step > 0
+    assert "body 0" in str(e.value)
+
+
+def test_bad_input_is_named():
+    with pytest.raises(cc.InputError, match="safety"):
+        dem.World(safety=0)
+    with pytest.raises(cc.InputError, match="density"):
+        dem.World(density=-1)
+    w = dem.World()
+    with pytest.raises(cc.InputError, match="no bodies"):
+        w.step(1)
+    with pytest.raises(cc.InputError, match="at least one circle"):
+        w.add_clump(np.zeros((0, 3)), 0, 0)
+    with pytest.raises(cc.InputError):
+        w.add_clump([[0, 0, -1]], 0, 0)
+    with pytest.raises(cc.InputError, match="zero length"):
+        w.add_wall((0, 0), (0, 0))
+    with pytest.raises(cc.InputError, match="servo"):
+        w.add_servo([3], (0, -1), 1e3, 0.01)
+    with pytest.raises(cc.InputError, match="domain"):
+        w.set_domain((0, 0), (0, -1))
+    w.add_disc(0, 0, MM)
+    with pytest.raises(cc.InputError, match=">= 0"):
+        w.run(-1)
+
+
+def test_settle_gives_up_with_a_clear_error():
+    w = dem.World(gravity=(0, 0))
+    w.add_disc(0, 0, MM)
+    w.add_disc(3 * MM, 0, MM)
+    w.velocities[0, 0] = 1.0
+    with pytest.raises(dem.SimulationError, match="did not settle"):
+        w.settle(1e-6, max_steps=2000, chunk=1000)
+
+
+def test_same_hash_on_one_and_two_threads():
+    hashes = []
+    for threads in (1, 2, 1):
+        sc = dem.rain_scene(40, 8, seed=3, threads=threads)
+        p = sc.world.params
+        p.parallel_min = 1
+        sc.world.params = p
+        sc.world.step(3000)
+        hashes.append(sc.world.state_hash())
+    assert hashes[0] == hashes[1] == hashes[2]
+
+
+def test_rain_scene_packs_and_its_walls_carry_its_weight():
+    sc = dem.rain_scene(30, 8, seed=2)
+    w = sc.world
+    assert w.n_bodies == 30 and w.n_pebbles == 240
+    dem.pack(w, ratio=1e-5)
+    weight = w.masses.sum() * 9.81
+    assert -w.wall_forces()[:, 1].sum() == pytest.approx(weight, rel=1e-3)
+    x, y = w.positions[:, 0], w.positions[:, 1]
+    assert np.all((x > 0) & (x < sc.width) & (y > 0) & (y < sc.height))
