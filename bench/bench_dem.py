@@ -11,7 +11,7 @@ Sections (JSON on stdout; `--out FILE` writes it too):
               from the same positions, same step, comparable stiffness, damping and friction.
   scaling     pebble-steps per second from 1,000 to 200,000 pebbles (windows and tiles of the
               same packing), 1 and 2 threads.
-  skin        the Verlet skin: throughput, neighbour pairs and steps per rebuild.
+  skin        the Verlet skin: throughput, neighbour pairs and rebuilds, settled and agitated.
   features    friction off (no shear history) and a disc packing (the disc fast path).
   timestep    restitution error and energy drift against the safety factor.
 The packing (fall and settle, `clumpcore.dem.pack`) is cached in bench/.cache/.
@@ -70,8 +70,6 @@ def world_from(st: dict, tiles: int = 1, keep=None, threads: int = 1, skin: floa
     bodies = np.arange(len(st["pos"])) if keep is None else np.asarray(keep)
     first = np.searchsorted(st["body"], np.arange(len(st["pos"]) + 1))
     xmax = width
-    if keep is not None:
-        xmax = min(width, float(st["pos"][bodies, 0].max()) + 1e-3)
     w.add_box(xmax * tiles, height)
     for k in range(tiles):
         for b in bodies:
@@ -82,6 +80,7 @@ def world_from(st: dict, tiles: int = 1, keep=None, threads: int = 1, skin: floa
 
 def time_steps(w: dem.World, steps: int, reps: int = 1) -> dict:
     w.step(0)
+    r0 = w.rebuilds
     ts = []
     for _ in range(reps):
         t = time.perf_counter()
@@ -89,12 +88,17 @@ def time_steps(w: dem.World, steps: int, reps: int = 1) -> dict:
         ts.append(time.perf_counter() - t)
     sec = statistics.median(ts)
     return {"pebbles": w.n_pebbles, "steps": steps, "seconds": sec,
-            "pebble_steps_per_s": w.n_pebbles * steps / sec, "rebuilds": w.rebuilds,
+            "pebble_steps_per_s": w.n_pebbles * steps / sec, "rebuilds": w.rebuilds - r0,
             "neighbour_pairs": w.neighbour_pairs, "contacts": w.contacts(),
             "coordination": w.coordination(), "dt": w.dt}
 
 
 # ---- LAMMPS peer ----------------------------------------------------------------------------
+
+def num(x) -> str:
+    """A number as LAMMPS reads it (full precision, no numpy repr)."""
+    return repr(float(x))
+
 
 def lammps_run(w: dem.World, steps: int, friction: float = 0.3) -> dict:
     """The same bodies in LAMMPS, one process, one thread; returns its loop time."""
@@ -117,13 +121,15 @@ def lammps_run(w: dem.World, steps: int, friction: float = 0.3) -> dict:
     for b in range(w.n_bodies):
         sel = body == b
         reach = max(reach, float(np.max(np.hypot(*(pts[sel] - w.positions[b, :2]).T) + rad[sel])))
-    skin = w.params.skin if w.params.skin > 0 else 0.5 * float(np.median(rad))
+    skin = w.params.skin if w.params.skin > 0 else 0.15 * float(np.median(rad))
+    pad = 2 * reach  # the box reaches past the walls, so no atom sits on its edge
     with tempfile.TemporaryDirectory() as d:
         lines = ["clumpcore packing", "", f"{len(rad)} atoms", "1 atom types", "0 bonds",
-                 "1 bond types", "", f"0 {width!r} xlo xhi", f"0 {height!r} ylo yhi",
-                 f"{-t / 2!r} {t / 2!r} zlo zhi", "", "Atoms # hybrid", ""]
-        # 2d sphere density is per area: rho·t gives the same pebble masses as ours
-        lines += [f"{i + 1} 1 {pts[i, 0]!r} {pts[i, 1]!r} 0 {2 * rad[i]!r} {w.density * t!r} {body[i] + 1}"
+                 "1 bond types", "", f"{num(-pad)} {num(width + pad)} xlo xhi",
+                 f"{num(-pad)} {num(height + pad)} ylo yhi",
+                 f"{num(-t / 2)} {num(t / 2)} zlo zhi", "", "Atoms # hybrid", ""]
+        # masses are set below with density/disc (per area: rho·t, as ours)
+        lines += [f"{i + 1} 1 {num(pts[i, 0])} {num(pts[i, 1])} 0 {num(2 * rad[i])} {num(w.density * t)} {body[i] + 1}"
                   for i in range(len(rad))]
         Path(d, "clumps.data").write_text("\n".join(lines) + "\n")
         deck = f"""units si
@@ -131,19 +137,20 @@ dimension 2
 atom_style hybrid sphere bond
 boundary f f p
 atom_modify map array
-comm_modify vel yes cutoff {2.5 * reach!r}
+comm_modify vel yes cutoff {num(2.5 * reach)}
 newton off
 read_data clumps.data
-neighbor {skin!r} bin
+set group all density/disc {num(w.density * t)}
+neighbor {num(skin)} bin
 neigh_modify delay 0 every 1 check yes exclude molecule/intra all
-pair_style gran/hooke/history {kn!r} {kt!r} {gn!r} {gt!r} {mp.friction!r} 1
+pair_style gran/hooke/history {num(kn)} {num(kt)} {num(gn)} {num(gt)} {num(mp.friction)} 1
 pair_coeff * *
-fix sides all wall/gran hooke/history {knw!r} {ktw!r} {gnw!r} {gtw!r} {mw.friction!r} 1 xplane 0 {width!r}
-fix floor all wall/gran hooke/history {knw!r} {ktw!r} {gnw!r} {gtw!r} {mw.friction!r} 1 yplane 0 {height!r}
-fix grav all gravity {np.hypot(*w.params.gravity)!r} vector 0 -1 0
+fix sides all wall/gran hooke/history {num(knw)} {num(ktw)} {num(gnw)} {num(gtw)} {num(mw.friction)} 1 xplane 0 {num(width)}
+fix floor all wall/gran hooke/history {num(knw)} {num(ktw)} {num(gnw)} {num(gtw)} {num(mw.friction)} 1 yplane 0 {num(height)}
+fix grav all gravity {num(np.hypot(*w.params.gravity))} vector 0 -1 0
 fix bodies all rigid/small molecule
 fix 2d all enforce2d
-timestep {w.dt!r}
+timestep {num(w.dt)}
 thermo_style custom step cpu
 thermo {steps}
 run {steps}
@@ -180,7 +187,7 @@ def throughput(st: dict, steps: int) -> dict:
 
 def scaling(st: dict, steps: int, sizes: list[int]) -> list[dict]:
     rows = []
-    order = np.lexsort((st["pos"][:, 1], st["pos"][:, 0]))  # left to right: windows stay packed
+    order = np.lexsort((st["pos"][:, 0], st["pos"][:, 1]))  # bottom up: a band on the floor stays packed
     n_all = len(st["pos"])
     per = len(st["body"]) / n_all
     for target in sizes:
@@ -198,13 +205,22 @@ def scaling(st: dict, steps: int, sizes: list[int]) -> list[dict]:
 
 
 def skin_sweep(st: dict, steps: int) -> list[dict]:
+    """Skin against throughput on the settled packing and on the same packing agitated
+    (random velocities of 0.5 m/s, about raining speed: bodies move, lists are rebuilt)."""
     rmed = float(np.median(st["local"][:, 2]))
     rows = []
-    for f in (0.1, 0.25, 0.5, 1.0, 2.0):
+    for f in (0.05, 0.1, 0.15, 0.25, 0.5, 1.0):
         w = world_from(st, threads=1, skin=f * rmed)
         r = time_steps(w, steps)
-        r["skin_over_median_radius"] = f
-        r["steps_per_rebuild"] = steps / max(1, r["rebuilds"] - 1)
+        r.update(scene="settled", skin_over_median_radius=f,
+                 steps_per_rebuild=steps / max(1, r["rebuilds"]))
+        rows.append(r)
+        w = world_from(st, threads=1, skin=f * rmed)
+        v = w.velocities
+        v[:, :2] = np.random.default_rng(0).normal(0, 0.5, (w.n_bodies, 2))
+        r = time_steps(w, steps)
+        r.update(scene="agitated", skin_over_median_radius=f,
+                 steps_per_rebuild=steps / max(1, r["rebuilds"]))
         rows.append(r)
     return rows
 
@@ -217,6 +233,45 @@ def features(st: dict, steps: int, n_discs: int) -> dict:
     dem.pack(sc.world)
     out["discs_pack_seconds"] = time.perf_counter() - t
     out["discs_mu0.3"] = time_steps(sc.world, steps)
+    out["radius_span"] = radius_span(n_discs)
+    return out
+
+
+def rsa_discs(n: int, rmin: float, rmax: float, seed: int, fill: float = 0.4,
+              skin: float = 0.0) -> dem.World:
+    """n discs, radii log-uniform in [rmin, rmax], dropped largest first at random free spots
+    of a box sized for an area fraction ``fill`` (random sequential addition)."""
+    rng = np.random.default_rng(seed)
+    r = np.sort(np.exp(rng.uniform(np.log(rmin), np.log(rmax), n)))[::-1]
+    side = float(np.sqrt(np.pi * np.sum(r ** 2) / fill))
+    xs, ys, rs = np.empty(n), np.empty(n), np.empty(n)
+    k = 0
+    for ri in r:
+        for _ in range(20000):
+            x, y = rng.uniform(ri, side - ri, 2)
+            if k == 0 or np.all(np.hypot(xs[:k] - x, ys[:k] - y) > rs[:k] + ri):
+                xs[k], ys[k], rs[k] = x, y, ri
+                k += 1
+                break
+    w = dem.World(threads=1, skin=skin, gravity=(0, 0))
+    w.add_box(side, side)
+    for i in range(k):
+        w.add_disc(xs[i], ys[i], rs[i])
+    return w
+
+
+def radius_span(n: int, steps: int = 200) -> dict:
+    """Cost of the broad phase when radii span 100:1, against equal radii (same count and area
+    fraction): a skin of 1e-12 m rebuilds the lists every step, so the time per step is the
+    grid + narrow phase + list merge."""
+    out = {}
+    for name, lo in (("equal", 1.0), ("span_10", 0.1), ("span_100", 0.01)):
+        w = rsa_discs(n, lo * 1e-3, 1e-3, seed=1, skin=1e-12)
+        v = w.velocities
+        v[:, :2] = np.random.default_rng(0).normal(0, 1e-3, (w.n_bodies, 2))  # keep them moving
+        r = time_steps(w, steps)
+        r["us_per_rebuild_per_1000_bodies"] = r["seconds"] / max(1, r["rebuilds"]) / w.n_bodies * 1e9
+        out[name] = r
     return out
 
 
@@ -232,9 +287,11 @@ def timestep_trade(safeties: list[float]) -> list[dict]:
             w = dem.World(gravity=(0, 0), safety=s)
             w.set_material("particle", friction=0.0, beta_n=beta)
             r = 1e-3
+            w.add_disc(-2 * r, 0, r)
+            w.add_disc(2 * r, 0, r)
             gap = 1e-6 + phase * 0.2 * w.dt  # where in a step the contact begins
-            w.add_disc(-r - gap / 2, 0, r)
-            w.add_disc(r + gap / 2, 0, r)
+            x = w.positions
+            x[0, 0], x[1, 0] = -r - gap / 2, r + gap / 2
             v = w.velocities
             v[0, 0], v[1, 0] = 0.1, -0.1
             tc = np.pi / (np.sqrt(2 * 5e5 / w.masses[0]) * np.sqrt(1 - beta ** 2))

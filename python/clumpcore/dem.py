@@ -41,7 +41,7 @@ class World(_core.World):
 
     Parameters mirror ``DemParams``: ``thickness`` (m), ``gravity`` (m/s²), ``safety`` (the
     step is ``safety`` × the critical step of the stiffest single contact, damping included),
-    ``dt`` (fixed step, 0 = automatic), ``skin`` (neighbour-list skin, m; 0 = half the median
+    ``dt`` (fixed step, 0 = automatic), ``skin`` (neighbour-list skin, m; 0 = 0.15 × the median
     pebble radius), ``local_damping`` (Cundall), ``max_overlap`` (blow-up threshold as a
     fraction of the pebble radius), ``threads`` (0 = all cores; results do not depend on it).
 

@@ -310,8 +310,10 @@ void World::rebuild_lists() {
     na.resize(all.size()), nb.resize(all.size());
     for (size_t k = 0; k < all.size(); ++k) na[k] = all[k].first, nb[k] = all[k].second;
   }
+  // shear history only where there is friction
   std::vector<double> hist;
-  carry_history(pp_a_, pp_b_, pp_shear_, na, nb, hist);
+  if (mat_pp_.friction > 0) carry_history(pp_a_, pp_b_, pp_shear_, na, nb, hist);
+  else hist.assign(na.size(), 0.0);
   pp_a_.swap(na), pp_b_.swap(nb), pp_shear_.swap(hist);
   pp_out_.assign(4 * pp_a_.size(), 0.0);
   pp_touch_.assign(pp_a_.size(), 0);
@@ -330,7 +332,8 @@ void World::rebuild_lists() {
       }
     }
   }
-  carry_history(pw_w_, pw_p_, pw_shear_, wa, wp, hist);
+  if (mat_pw_.friction > 0) carry_history(pw_w_, pw_p_, pw_shear_, wa, wp, hist);
+  else hist.assign(wa.size(), 0.0);
   pw_w_.swap(wa), pw_p_.swap(wp), pw_shear_.swap(hist);
   pw_out_.assign(4 * pw_w_.size(), 0.0);
   pw_touch_.assign(pw_w_.size(), 0);
@@ -528,7 +531,7 @@ void World::prepare() {
   } else {
     std::vector<double> r = rad_;
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    skin_ = 0.5 * r[r.size() / 2];
+    skin_ = 0.15 * r[r.size() / 2];  // bench_dem.py measures the trade
   }
   if (!domain_set_) {
     // the scene's box, grown by its size on every side

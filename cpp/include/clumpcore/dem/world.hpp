@@ -33,7 +33,7 @@ struct Params {
   Vec2 gravity{0.0, -9.81};      // m/s²
   double safety = 0.25;          // dt = safety · critical step (when dt is 0)
   double dt = 0;                 // fixed step (s); 0: automatic
-  double skin = 0;               // neighbour-list skin (m); 0: 0.5 · median pebble radius
+  double skin = 0;               // neighbour-list skin (m); 0: 0.15 · median pebble radius
   double local_damping = 0;      // Cundall's local damping coefficient, 0 ≤ a < 1
   double max_overlap = 0.5;      // blow-up when an overlap exceeds this fraction of the radius
   int threads = 0;               // OpenMP threads; 0: all
