@@ -198,6 +198,37 @@ TEST_CASE("mass properties come from the exact union, and an eccentric contact g
   CHECK(w2.walls_[0].force.y() == doctest::Approx(-F).epsilon(1e-9));
 }
 
+TEST_CASE("an eccentric clump hitting a wall: the impulse turns it by r x J") {
+  // a dumbbell tilted so that only its lower pebble strikes a frictionless floor
+  Params p;
+  p.gravity = {0, 0}, p.safety = 0.01;
+  World w(p);
+  w.set_material(true, frictionless(0.3));
+  const double r = 0.5 * mm;
+  w.add_clump({{{-1 * mm, 0}, r}, {{1 * mm, 0}, r}}, {0, 0}, 0.2, rho);
+  const double floor_y = -1 * mm * std::sin(0.2) - r - 1e-6;  // 1 um under the lower pebble
+  w.add_wall({-5 * mm, floor_y}, {5 * mm, floor_y});
+  w.vel_[1] = -0.05;
+  w.step(0);
+  const double x_hit = w.world_[0];  // the lower pebble's centre (lever arm along x)
+  const double vy0 = w.vel_[1], w0 = w.vel_[2];
+  bool touched = false;
+  for (int i = 0; i < 200000; ++i) {
+    w.step(1);
+    if (w.contacts() > 0) touched = true;
+    else if (touched) break;  // the first impact is over
+  }
+  REQUIRE(touched);
+  REQUIRE(w.contacts() == 0);
+  const double J = w.mass_[0] * (w.vel_[1] - vy0);  // impulse on the body (vertical only)
+  CHECK(w.vel_[0] == doctest::Approx(0).epsilon(1e-12));  // frictionless: no sideways kick
+  // I·dω = (r x J)_z = x·J, with x the lever arm at impact (the body turns little meanwhile)
+  CHECK(w.inertia_[0] * (w.vel_[2] - w0) == doctest::Approx(x_hit * J).epsilon(0.01));
+  CHECK(x_hit < 0);
+  CHECK(J > 0);
+  CHECK(w.vel_[2] < 0);  // struck on its left end from below: turns clockwise
+}
+
 TEST_CASE("a settled pile: wall reactions equal its weight, and a servo holds its stress") {
   Params p;
   p.local_damping = 0.3;
