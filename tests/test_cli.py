@@ -27,6 +27,7 @@ def test_user_error_is_one_line(tmp_path, capsys):
 def test_demo(tmp_path):
     assert cli.main(["demo", "--out", str(tmp_path), "--synthetic", "40"]) == 0
     assert (tmp_path / "specimen.png").exists() and (tmp_path / "demo_library.h5").exists()
+    assert (tmp_path / "dem_packed.png").exists()
     with open(tmp_path / "examples.csv") as f:
         rows = list(csv.DictReader(f))
     errs = [abs(float(r["R"]) - float(r["R_exact"])) for r in rows if r["R_exact"] != "nan"]

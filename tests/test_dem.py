@@ -166,3 +166,37 @@ def test_rain_scene_packs_and_its_walls_carry_its_weight():
     assert -w.wall_forces()[:, 1].sum() == pytest.approx(weight, rel=1e-3)
     x, y = w.positions[:, 0], w.positions[:, 1]
     assert np.all((x > 0) & (x < sc.width) & (y > 0) & (y < sc.height))
+
+
+def test_picture_of_a_world(tmp_path):
+    from clumpcore.plots import plot_world
+
+    sc = dem.rain_scene(20, 8, seed=1)
+    sc.world.step(100)
+    for how in ("body", "speed"):
+        out = tmp_path / f"w_{how}.png"
+        plot_world(sc.world, out, color_by=how)
+        assert out.stat().st_size > 5000
+    with pytest.raises(ValueError, match="color_by"):
+        plot_world(sc.world, tmp_path / "x.png", color_by="mass")
+
+
+def test_add_specimen_places_clumps_without_overlap():
+    # three hand-made particles in mm: a disc and two two-circle clumps
+    circles = np.array([[0, 0, 0.5], [-0.3, 0, 0.4], [0.3, 0, 0.4], [-0.6, 0, 0.5], [0.6, 0, 0.5]])
+    offset = np.array([0, 1, 3, 5])
+    areas = [cc._core.union_properties(circles[offset[k]:offset[k + 1]])[0] for k in range(3)]
+    spec = cc.Specimen(key_loc=np.array([[-1, -1, -1], [50, 60, 0], [50, 60, 1]]),
+                       d=np.array([1.0, 1.2, 1.6]), R=np.array([1.0, 0.5, 0.5]),
+                       S=np.array([1.0, 0.6, 0.5]), circles=circles, offset=offset,
+                       area=np.array(areas), polar=np.zeros(3))
+    w = dem.World()
+    ids = w.add_specimen(spec, width=2.5e-3, seed=1)
+    assert sorted(ids.tolist()) == [0, 1, 2]
+    w.step(0)
+    assert w.contacts() == 0
+    assert np.allclose(w.masses[ids], 2650 * np.array(areas) * 1e-6 * 1e-3, rtol=1e-12)
+    x, r = w.pebble_positions[:, 0], w.pebble_radii
+    assert np.all(x - r >= 0) and np.all(x + r <= 2.5e-3)
+    with pytest.raises(cc.InputError, match="does not fit"):
+        dem.World().add_specimen(spec, width=1e-3)

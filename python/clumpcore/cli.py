@@ -94,7 +94,8 @@ def cmd_measure(a) -> int:
 
 def cmd_demo(a) -> int:
     """The pipeline on built-in defaults: analytic example grains measured (against their exact
-    values) and clumped, a small synthetic library built, an IB specimen drawn from it."""
+    values) and clumped, a small synthetic library built, an IB specimen drawn from it, and its
+    largest clumps settled in a box by the DEM engine."""
     from .image import grains_from_mask
     from .plots import plot_measurement
     from .shape import measure
@@ -144,6 +145,26 @@ def cmd_demo(a) -> int:
     print(f"specimen: IB sand in a 40 x 20 mm vessel, {spec.N} particles; KS size {ks['ks_size_by_volume']:.3f}, "
           f"R {ks['ks_R_by_number']:.3f}, S {ks['ks_S_by_number']:.3f}")
     lib.close()
+
+    # DEM: the specimen's 80 largest clumps settled under gravity in a box
+    import numpy as np
+
+    from . import dem
+    from .plots import plot_world
+
+    big = np.argsort(-spec.d, kind="stable")[:80]
+    width = 12 * float(spec.d[big].max()) * 1e-3
+    w = dem.World()
+    w.set_material("particle", friction=0.3)
+    w.set_material("wall", friction=0.3)
+    w.add_specimen(spec, width, select=big, seed=0)
+    w.add_box(width, float(w.positions[:, 1].max()) + float(spec.d.max()) * 1e-3)
+    steps = dem.pack(w, ratio=1e-4)
+    weight = float(w.masses.sum()) * 9.81
+    plot_world(w, os.path.join(a.out, "dem_packed.png"))
+    print(f"dem: {w.n_bodies} clumps ({w.n_pebbles} pebbles) packed in {steps} steps of {w.dt:.3g} s; "
+          f"{w.contacts()} contacts, Z = {w.coordination():.2f}; wall reactions / weight = "
+          f"{-float(w.wall_forces()[:, 1].sum()) / weight:.5f}")
     return 0
 
 

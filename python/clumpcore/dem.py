@@ -99,6 +99,31 @@ class World(_core.World):
             ids["top"] = self.add_wall((x0 + width, y0 + height), (x0, y0 + height))
         return ids
 
+    def add_specimen(self, spec, width: float, origin: Sequence[float] = (0.0, 0.0),
+                     select=None, gap: float = 0.05, seed: int = 0) -> np.ndarray:
+        """Place specimen particles (``clumpcore.Specimen``, mm) as clumps (m) on shelves
+        above ``origin`` inside a ``width`` (m) wide strip: largest first, each at a random
+        rotation in a cell of its own bounding diameter plus ``gap`` × that, no overlaps.
+        ``select``: indices of the particles to place (default all). Returns the body ids."""
+        rng = np.random.default_rng(seed)
+        idx = np.arange(spec.N) if select is None else np.asarray(select, dtype=int)
+        circ = [spec.circles[spec.offset[k]:spec.offset[k + 1]] * 1e-3 for k in idx]
+        reach = np.array([np.max(np.hypot(c[:, 0], c[:, 1]) + c[:, 2]) for c in circ])
+        order = np.argsort(-reach, kind="stable")
+        x0, y0 = origin
+        x, y, row_h = x0, y0, 0.0
+        ids = np.empty(len(idx), dtype=int)
+        for j in order:
+            cell = 2 * reach[j] * (1 + gap)
+            if cell > width:
+                raise _core.InputError(f"particle {idx[j]} ({cell:.3g} m) does not fit a {width:.3g} m strip")
+            if x + cell > x0 + width:
+                x, y, row_h = x0, y + row_h, 0.0
+            ids[j] = self.add_clump(circ[j], x + cell / 2, y + cell / 2, rng.uniform(0, 2 * np.pi))
+            x += cell
+            row_h = max(row_h, cell)
+        return ids
+
     # ---- running ----------------------------------------------------------------------------
     def run(self, n: int, progress: bool | None = None, chunk: int = 20000, desc: str = "dem") -> None:
         """``step(n)`` in chunks, with a progress bar when ``progress`` (default: on a tty)."""
@@ -197,11 +222,12 @@ def rain_scene(n_clumps: int = 2500, pebbles: int = 8, size: float = 1e-3, seed:
     return Scene(w, n_clumps, w.n_pebbles, width, height)
 
 
-def pack(world: World, g_boost: float = 1000.0, ratio: float = 1e-3, chunk: int = 5000,
+def pack(world: World, g_boost: float = 100.0, ratio: float = 1e-3, chunk: int = 5000,
          max_steps: int = 3_000_000) -> int:
     """Pack a scene densely and quickly: fall and settle under ``g_boost`` × gravity with
     local damping, then bring gravity back in steps of 10 (settling each time) and remove
-    the local damping. Returns the steps taken."""
+    the local damping. Returns the steps taken. Impact speeds grow with sqrt(g_boost): a
+    larger boost can press small corner pebbles past ``max_overlap`` (a SimulationError)."""
     p = world.params
     g0, ld0 = p.gravity, p.local_damping
     taken = 0

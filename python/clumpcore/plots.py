@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["plot_measurement", "plot_distribution", "plot_clump", "plot_library_map",
-           "plot_library_histograms", "plot_library_gallery", "plot_specimen"]
+           "plot_library_histograms", "plot_library_gallery", "plot_specimen", "plot_world"]
 
 
 def _figure(figsize=(4.5, 4.5)):
@@ -188,4 +188,45 @@ def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
     fig.suptitle(title or f"{spec.N} particles", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_world(world, path, title: str | None = None, color_by: str = "body") -> None:
+    """A DEM world: every pebble (filled, coloured by body or by speed), the walls, and a line
+    of state (bodies, contacts, coordination, time). ``color_by``: "body" or "speed"."""
+    from matplotlib.collections import LineCollection, PatchCollection
+    import matplotlib.patches as mp
+
+    plt, fig = _figure((6, 6))
+    ax = fig.add_subplot(111)
+    pts, rad, owner = world.pebble_positions, world.pebble_radii, world.pebble_body
+    patches = [mp.Circle((x, y), r) for (x, y), r in zip(pts, rad)]
+    if color_by == "speed":
+        v = world.velocities
+        values = np.hypot(v[owner, 0], v[owner, 1])
+        cmap = "viridis"
+    elif color_by == "body":
+        values = (owner * 0.618034) % 1.0
+        cmap = "tab20"
+    else:
+        raise ValueError(f"color_by must be 'body' or 'speed', got {color_by!r}")
+    pc = PatchCollection(patches, array=values, cmap=cmap, linewidths=0)
+    ax.add_collection(pc)
+    if color_by == "speed":
+        fig.colorbar(pc, ax=ax, label="speed (m/s)", shrink=0.7)
+    walls = world.wall_points()
+    if len(walls):
+        ax.add_collection(LineCollection(walls.reshape(-1, 2, 2), colors="k", linewidths=1.5))
+    xy = np.vstack([pts - rad[:, None], pts + rad[:, None], walls.reshape(-1, 2)]) if len(walls) \
+        else np.vstack([pts - rad[:, None], pts + rad[:, None]])
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    pad = 0.02 * (hi - lo).max()
+    ax.set_xlim(lo[0] - pad, hi[0] + pad), ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_title(title or f"{world.n_bodies} bodies, {world.n_pebbles} pebbles, "
+                 f"{world.contacts()} contacts, Z = {world.coordination():.2f}, "
+                 f"t = {world.time * 1e3:.3g} ms", fontsize=8)
+    ax.set_xlabel("x (m)"), ax.set_ylabel("y (m)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
     plt.close(fig)
