@@ -364,6 +364,12 @@ TEST_CASE("bad scenes and bodies leaving the domain give clear errors") {
   w.add_disc({0, 0}, 1 * mm, rho);
   w.set_domain({-0.01, -0.01}, {0.01, 0.01});
   CHECK_THROWS_WITH_AS(w.step(100000), doctest::Contains("left the domain"), SimulationError);
+  // the automatic domain grows with bodies added between runs (raining in stages)
+  World r;
+  r.add_disc({0, 0}, 1 * mm, rho);
+  r.step(10);
+  r.add_disc({0, 0.5}, 1 * mm, rho);  // far above the first scene's box
+  CHECK_NOTHROW(r.step(10));
   Params bad;
   bad.local_damping = 1.5;
   CHECK_THROWS_AS(World{bad}, InputError);

@@ -149,7 +149,7 @@ int World::add_servo(const Servo& s) {
 void World::set_domain(Vec2 lo, Vec2 hi) {
   if (!lo.allFinite() || !hi.allFinite() || !(hi.x() > lo.x()) || !(hi.y() > lo.y()))
     throw InputError("domain: need finite lo < hi");
-  lo_ = lo, hi_ = hi, domain_set_ = true;
+  lo_ = lo, hi_ = hi, domain_set_ = true, domain_user_ = true;
 }
 
 void World::set_material(bool wall_pair, const Material& m) {
@@ -533,8 +533,8 @@ void World::prepare() {
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     skin_ = 0.15 * r[r.size() / 2];  // bench_dem.py measures the trade
   }
-  if (!domain_set_) {
-    // the scene's box, grown by its size on every side
+  if (!domain_user_ && !forces_valid_) {
+    // the scene's box grown by its size on every side; it only grows as bodies are added
     Vec2 lo(pos_[0], pos_[1]), hi = lo;
     for (int b = 0; b < n_bodies(); ++b) {
       const Vec2 x(pos_[3 * b], pos_[3 * b + 1]);
@@ -542,7 +542,9 @@ void World::prepare() {
     }
     for (const auto& w : walls_) lo = lo.cwiseMin(w.a.cwiseMin(w.b)), hi = hi.cwiseMax(w.a.cwiseMax(w.b));
     const double size = std::max(hi.x() - lo.x(), hi.y() - lo.y());
-    lo_ = lo - Vec2::Constant(size), hi_ = hi + Vec2::Constant(size), domain_set_ = true;
+    lo -= Vec2::Constant(size), hi += Vec2::Constant(size);
+    if (domain_set_) lo = lo.cwiseMin(lo_), hi = hi.cwiseMax(hi_);
+    lo_ = lo, hi_ = hi, domain_set_ = true;
   }
   if (!forces_valid_) {
     update_pebbles();

@@ -68,7 +68,8 @@ class World {
   int add_disc(Vec2 pos, double radius, double density);
   int add_wall(Vec2 a, Vec2 b, Vec2 velocity = {0, 0});
   int add_servo(const Servo& s);
-  /// Bodies past this box stop the run; unset, it is the scene's box grown by its size each side.
+  /// Bodies past this box stop the run; unset, it is the scene's box grown by its size each side
+  /// (recomputed, only ever growing, when bodies or walls are added).
   void set_domain(Vec2 lo, Vec2 hi);
 
   void set_material(bool wall_pair, const Material& m);
@@ -128,7 +129,7 @@ class World {
   bool dt_valid_ = false, forces_valid_ = false, lists_valid_ = false, all_discs_ = true;
   long long step_ = 0, rebuilds_ = 0;
   double time_ = 0;
-  bool domain_set_ = false;
+  bool domain_set_ = false, domain_user_ = false;
   Vec2 lo_{0, 0}, hi_{0, 0};
   double skin_ = 0;
   CellGrid grid_;
