@@ -117,10 +117,7 @@ def lammps_run(w: dem.World, steps: int, friction: float = 0.3) -> dict:
     kt, ktw = kn / mp.kappa, knw / mw.kappa
     gn, gt = 2 * mp.beta_n * np.sqrt(kn / (m / 2)), 2 * mp.beta_s * np.sqrt(kt / (m / 2))
     gnw, gtw = 2 * mw.beta_n * np.sqrt(knw / m), 2 * mw.beta_s * np.sqrt(ktw / m)
-    reach = 0.0
-    for b in range(w.n_bodies):
-        sel = body == b
-        reach = max(reach, float(np.max(np.hypot(*(pts[sel] - w.positions[b, :2]).T) + rad[sel])))
+    reach = float(np.max(np.hypot(*(pts - w.positions[body, :2]).T) + rad))  # farthest pebble rim
     skin = w.params.skin if w.params.skin > 0 else 0.15 * float(np.median(rad))
     pad = 2 * reach  # the box reaches past the walls, so no atom sits on its edge
     with tempfile.TemporaryDirectory() as d:

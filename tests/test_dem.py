@@ -141,8 +141,9 @@ def test_settle_gives_up_with_a_clear_error():
     w.add_disc(0, 0, MM)
     w.add_disc(3 * MM, 0, MM)
     w.velocities[0, 0] = 1.0
-    with pytest.raises(dem.SimulationError, match="did not settle"):
+    with pytest.raises(dem.SimulationError, match="did not settle") as e:
         w.settle(1e-6, max_steps=2000, chunk=1000)
+    assert e.value.body == -1 and e.value.step == 2000
 
 
 def test_same_hash_on_one_and_two_threads():

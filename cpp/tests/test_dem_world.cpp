@@ -41,6 +41,13 @@ void lattice(World& w, int n, double width, double y0, double r0, double r1, uns
   }
 }
 
+// random translational velocities, normal with deviation sigma (m/s)
+void shake(World& w, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> nd(0, sigma);
+  for (int b = 0; b < w.n_bodies(); ++b) w.vel_[3 * b] = nd(rng), w.vel_[3 * b + 1] = nd(rng);
+}
+
 double total_weight(const World& w) {
   double m = 0;
   for (double x : w.mass_) m += x;
@@ -127,9 +134,7 @@ TEST_CASE("no damping, no friction: total energy drifts < 1e-4 over 1e5 steps") 
   w.set_material(true, frictionless(0));
   box(w, 30 * mm, 30 * mm);
   lattice(w, 60, 30 * mm, 1 * mm, 0.8 * mm, 1.2 * mm, 3);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> nd(0, 0.2);
-  for (int b = 0; b < w.n_bodies(); ++b) w.vel_[3 * b] = nd(rng), w.vel_[3 * b + 1] = nd(rng);
+  shake(w, 0.2, 5);
   w.step(0);
   const double e0 = w.energy().total();
   w.step(100000);
@@ -282,9 +287,7 @@ TEST_CASE("nothing escapes a closed box") {
   w.set_material(true, frictionless(0.05));
   box(w, 15 * mm, 15 * mm);
   lattice(w, 40, 15 * mm, 1 * mm, 0.5 * mm, 0.7 * mm, 2);
-  std::mt19937 rng(9);
-  std::normal_distribution<double> nd(0, 1.0);
-  for (int b = 0; b < w.n_bodies(); ++b) w.vel_[3 * b] = nd(rng), w.vel_[3 * b + 1] = nd(rng);
+  shake(w, 1.0, 9);
   for (int i = 0; i < 10; ++i) {
     w.step(10000);
     for (int b = 0; b < w.n_bodies(); ++b) {

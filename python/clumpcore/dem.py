@@ -156,8 +156,10 @@ class World(_core.World):
             taken += chunk
             if self.unbalanced_ratio() < ratio:
                 return taken
-        raise SimulationError(f"did not settle to an unbalanced ratio of {ratio} in {max_steps} "
+        err = SimulationError(f"did not settle to an unbalanced ratio of {ratio} in {max_steps} "
                               f"steps (now {self.unbalanced_ratio():.3g})")
+        err.body, err.step = -1, self.steps_done  # no single body is to blame
+        raise err
 
     def history(self) -> dict[str, np.ndarray]:
         """Recorder samples (set ``record_every`` first): step, time, kinetic,

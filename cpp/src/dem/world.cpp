@@ -123,7 +123,7 @@ int World::add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta,
   reach_.push_back(reach);
   arm_.push_back(arm);
   first_.push_back(static_cast<int32_t>(rad_.size()));
-  dt_valid_ = forces_valid_ = lists_valid_ = false;
+  dt_valid_ = forces_valid_ = lists_valid_ = skin_valid_ = false;
   return b;
 }
 
@@ -526,12 +526,15 @@ void World::prepare() {
   if (n_bodies() == 0) throw InputError("world: no bodies to simulate");
   dt();
   if (!(dt_ > 0)) throw InputError("world: no finite time step (check masses and stiffness)");
-  if (params_.skin > 0) {
-    skin_ = params_.skin;
-  } else {
-    std::vector<double> r = rad_;
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    skin_ = 0.15 * r[r.size() / 2];  // bench_dem.py measures the trade
+  if (!skin_valid_) {
+    if (params_.skin > 0) {
+      skin_ = params_.skin;
+    } else {
+      std::vector<double> r = rad_;
+      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+      skin_ = 0.15 * r[r.size() / 2];  // bench_dem.py measures the trade
+    }
+    skin_valid_ = true;
   }
   if (!domain_user_ && !forces_valid_) {
     // the scene's box grown by its size on every side; it only grows as bodies are added
@@ -576,14 +579,21 @@ void World::step(long long n) {
 
 // ---- diagnostics -------------------------------------------------------------------------------
 
-Energy World::energy() const {
-  Energy e;
-  const Vec2 g = params_.gravity;
+double World::kinetic_energy() const {
+  double k = 0;
   for (int b = 0; b < n_bodies(); ++b) {
     const double* v = &vel_[3 * b];
-    e.kinetic += 0.5 * mass_[b] * (v[0] * v[0] + v[1] * v[1]) + 0.5 * inertia_[b] * v[2] * v[2];
-    e.potential -= mass_[b] * (g.x() * pos_[3 * b] + g.y() * pos_[3 * b + 1]);
+    k += 0.5 * mass_[b] * (v[0] * v[0] + v[1] * v[1]) + 0.5 * inertia_[b] * v[2] * v[2];
   }
+  return k;
+}
+
+Energy World::energy() const {
+  Energy e;
+  e.kinetic = kinetic_energy();
+  const Vec2 g = params_.gravity;
+  for (int b = 0; b < n_bodies(); ++b)
+    e.potential -= mass_[b] * (g.x() * pos_[3 * b] + g.y() * pos_[3 * b + 1]);
   const double t = params_.thickness;
   auto spring = [&](const Material& m, double kn, double overlap, double shear) {
     double en = 0.5 * kn * overlap * overlap;
@@ -640,7 +650,7 @@ double World::coordination() const {
 void World::take_sample() {
   rec_.step.push_back(step_);
   rec_.time.push_back(time_);
-  rec_.kinetic.push_back(energy().kinetic);
+  rec_.kinetic.push_back(kinetic_energy());
   rec_.unbalanced.push_back(unbalanced_ratio());
   rec_.coordination.push_back(coordination());
   for (const auto& w : walls_)

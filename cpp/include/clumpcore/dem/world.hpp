@@ -76,7 +76,7 @@ class World {
   const Material& material(bool wall_pair) const { return wall_pair ? mat_pw_ : mat_pp_; }
   Params& params() { return params_; }
   const Params& params() const { return params_; }
-  void touch() { dt_valid_ = false; }  // call after editing params() or masses
+  void touch() { dt_valid_ = skin_valid_ = false; }  // call after editing params() or masses
 
   // ---- running -----------------------------------------------------------------------------
   void step(long long n);
@@ -87,6 +87,7 @@ class World {
   long long steps_done() const { return step_; }
   double time() const { return time_; }
   Energy energy() const;
+  double kinetic_energy() const;
   double unbalanced_ratio() const;
   double coordination() const;
   int contacts() const;
@@ -127,6 +128,7 @@ class World {
   Material mat_pp_, mat_pw_;
   double dt_ = 0;
   bool dt_valid_ = false, forces_valid_ = false, lists_valid_ = false, all_discs_ = true;
+  bool skin_valid_ = false;
   long long step_ = 0, rebuilds_ = 0;
   double time_ = 0;
   bool domain_set_ = false, domain_user_ = false;
