@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 import clumpcore as cc
 from clumpcore import synthetic as sy
@@ -145,6 +145,7 @@ def test_bad_parameters_are_named():
 
 
 @settings(max_examples=150, deadline=None)
+@example([(0.0, 2.7305787887122264e-71), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0)])  # once tripped CGAL
 @given(st.lists(st.tuples(st.one_of(st.floats(-1e3, 1e3), st.sampled_from([math.nan, math.inf])),
                           st.floats(-1e3, 1e3)),
                 min_size=0, max_size=40))

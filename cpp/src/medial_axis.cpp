@@ -111,21 +111,16 @@ struct Snap {
   }
 };
 
-// Segment Delaunay graph of the polygon edges listed in `edges` (all when empty).
-void build_sdg(SDG& sdg, const Polygon& poly, const std::vector<int>& edges, const Snap& snap) {
+// Segment Delaunay graph of the polygon's edges. Vertices closer than a grid step snap to one
+// point (CGAL returns the existing vertex); their zero-length edge is left out.
+void build_sdg(SDG& sdg, const Polygon& poly, const Snap& snap) {
   const int n = static_cast<int>(poly.size());
   // points first, then the edges between their handles (avoids re-locating shared end points)
   std::vector<SDG::Vertex_handle> vh(n);
-  std::vector<char> used(n, edges.empty() ? 1 : 0);
-  for (int e : edges) used[e] = used[(e + 1) % n] = 1;
   SDG::Vertex_handle hint;  // polygon order is spatially coherent: locate from the last one
+  for (int i = 0; i < n; ++i) hint = vh[i] = sdg.insert(snap.to(poly[i]), hint);
   for (int i = 0; i < n; ++i)
-    if (used[i]) hint = vh[i] = sdg.insert(snap.to(poly[i]), hint);
-  if (edges.empty()) {
-    for (int i = 0; i < n; ++i) sdg.insert(vh[i], vh[(i + 1) % n]);
-  } else {
-    for (int e : edges) sdg.insert(vh[e], vh[(e + 1) % n]);
-  }
+    if (vh[i] != vh[(i + 1) % n]) sdg.insert(vh[i], vh[(i + 1) % n]);
 }
 
 // Voronoi vertices strictly inside the polygon, with their true clearance.
@@ -152,7 +147,7 @@ void interior_vertices(const SDG& sdg, const Polygon& poly, const Snap& snap,
 MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
   SDG sdg;
   const Snap snap(poly);
-  build_sdg(sdg, poly, {}, snap);
+  build_sdg(sdg, poly, snap);
   BoundaryDistance dist(poly);
   MedialAxis ma;
   std::unordered_map<const void*, int> index;  // face -> vertex number (for the edges)

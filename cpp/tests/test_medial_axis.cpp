@@ -40,3 +40,13 @@ TEST_CASE("inscribed circle of an L shape touches the reflex corner region corre
   // |(r,r)-(4,4)| = r  ->  r = 8 - 4*sqrt(2)... larger than 2 (half arm width): r = 4(2-sqrt2)
   CHECK(c.r == doctest::Approx(4 * (2 - std::sqrt(2.0))).epsilon(1e-12));
 }
+
+TEST_CASE("vertices closer than the snapping grid merge instead of tripping CGAL") {
+  // found by the hypothesis fuzz test: (0, 2.7e-71) and (0, 0) snap to one grid point
+  const Polygon p = validate_polygon({{0, 2.7305787887122264e-71}, {0, 1}, {1, 0}, {0, 0}});
+  const Circle c = max_inscribed_circle(p);
+  const double r = 1 / (2 + std::sqrt(2.0));  // incircle of the right triangle (0,0) (1,0) (0,1)
+  CHECK(c.r == doctest::Approx(r).epsilon(1e-9));
+  CHECK(c.c.x() == doctest::Approx(r).epsilon(1e-9));
+  CHECK(c.c.y() == doctest::Approx(r).epsilon(1e-9));
+}
