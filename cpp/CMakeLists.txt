@@ -3,6 +3,7 @@ add_library(clumpcore_core STATIC
   src/geometry.cpp
   src/contour.cpp
   src/medial_axis.cpp
+  src/mic.cpp
   src/shape.cpp
   src/clump.cpp
   src/synthetic.cpp

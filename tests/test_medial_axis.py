@@ -1,4 +1,6 @@
-"""Maximum inscribed circle (CGAL segment Voronoi) against an independent branch and bound."""
+"""Maximum inscribed circle against an independent branch and bound (written here in numpy), and
+its two native methods against each other: the branch and bound with exact cell solves ('bnb',
+the default) and CGAL's segment Voronoi diagram ('sdg')."""
 import heapq
 
 import numpy as np
@@ -55,11 +57,15 @@ def random_star_polygon(rng, n):
     return np.stack([r * np.cos(ang), r * np.sin(ang)], 1) * 50 + rng.uniform(-20, 20, 2)
 
 
+METHODS = ["auto", "bnb", "sdg"]
+
+
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("seed", range(6))
-def test_mic_matches_branch_and_bound_on_random_polygons(seed):
+def test_mic_matches_branch_and_bound_on_random_polygons(seed, method):
     rng = np.random.default_rng(seed)
     poly = random_star_polygon(rng, int(rng.integers(5, 40)))
-    x, y, r = _core.max_inscribed_circle(poly)
+    x, y, r = _core.max_inscribed_circle(poly, method)
     rb, cb = brute_force_mic(poly)
     assert r == pytest.approx(rb, rel=1e-9)
     # the reported clearance is the true distance of the reported centre
@@ -68,9 +74,10 @@ def test_mic_matches_branch_and_bound_on_random_polygons(seed):
 
 @pytest.mark.parametrize("shape,dpx", [(synthetic.disc(), 40), (synthetic.rounded_rectangle(1, 0.4, 0.2, 0.3), 50),
                                        (synthetic.rounded_polygon(3, 1, 0.1, 0.2), 60)])
-def test_mic_matches_branch_and_bound_on_pixel_outlines(shape, dpx):
+@pytest.mark.parametrize("method", METHODS)
+def test_mic_matches_branch_and_bound_on_pixel_outlines(shape, dpx, method):
     poly = _core.trace_outline(synthetic.rasterize(shape, dpx))
-    r = _core.max_inscribed_circle(poly).r
+    r = _core.max_inscribed_circle(poly, method).r
     rb, _ = brute_force_mic(poly)
     assert r == pytest.approx(rb, rel=1e-9)
 
@@ -94,3 +101,46 @@ def test_pixel_outlines_shifted_by_arbitrary_offsets(seed):
     base = _core.max_inscribed_circle(poly).r
     for off in rng.uniform(-100, 100, (5, 2)):
         assert _core.max_inscribed_circle(poly + off).r == pytest.approx(base, rel=1e-9)
+
+
+def _regular(n, r=50.0, phase=0.0):
+    a = phase + 2 * np.pi * np.arange(n) / n
+    return np.stack([r * np.cos(a), r * np.sin(a)], 1)
+
+
+def _hard_polygons():
+    """Inputs that stress the branch and bound: exact symmetry (many equidistant sites), flat
+    ridges between parallel edges, reflex vertices, needles, and many vertices."""
+    out = {"square": np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]]),
+           "needle 1000:1": np.array([[0, 0], [1000, 0], [1000, 1], [0, 1.0]]),
+           "regular 7-gon": _regular(7), "regular 400-gon": _regular(400, phase=0.1),
+           "star 12": np.concatenate([_regular(12, 50)[:, None], _regular(12, 15, np.pi / 12)[:, None]], 1).reshape(-1, 2),
+           "L shape": np.array([[0, 0], [30, 0], [30, 10], [10, 10], [10, 40], [0, 40.0]]),
+           "comb": np.array([[0, 0], [50, 0], [50, 20], [40, 20], [40, 5], [30, 5], [30, 20], [20, 20], [20, 5],
+                             [10, 5], [10, 20], [0, 20.0]])}
+    t = np.linspace(0, 2 * np.pi, 5000, endpoint=False)
+    out["5000 vertices"] = np.stack([60 * np.cos(t), 25 * np.sin(t) * (1 + 0.2 * np.cos(5 * t))], 1)
+    for name, shape, dpx in [("pixel rounded rectangle", synthetic.rounded_rectangle(1, 0.5, 0.25, 0.4), 256),
+                             ("pixel rectangle 0 deg", synthetic.rounded_rectangle(1, 0.3, 0.05, 0.0), 200),
+                             ("pixel disc", synthetic.disc(), 256), ("pixel 6-gon", synthetic.rounded_polygon(6, 1, 0.15, 0.1), 256)]:
+        out[name] = _core.trace_outline(synthetic.rasterize(shape, dpx)).astype(float)
+    return out
+
+
+@pytest.mark.parametrize("name", list(_hard_polygons()))
+def test_bnb_and_segment_voronoi_agree(name):
+    poly = _hard_polygons()[name]
+    a = _core.max_inscribed_circle(poly, "bnb")
+    b = _core.max_inscribed_circle(poly, "sdg")
+    c = _core.max_inscribed_circle(poly)
+    assert a.r == pytest.approx(b.r, rel=1e-12)
+    assert c.r == pytest.approx(b.r, rel=1e-12)
+    # each reported radius is the clearance of its own reported centre
+    for m in (a, b, c):
+        assert _inside(poly, np.array([m.x, m.y]))
+        assert _seg_dist(poly, np.array([m.x, m.y])) == pytest.approx(m.r, rel=1e-12)
+
+
+def test_mic_method_is_checked():
+    with pytest.raises(ValueError, match="method"):
+        _core.max_inscribed_circle(np.array([[0, 0], [1, 0], [0, 1.0]]), "fast")

@@ -1,5 +1,7 @@
 #include <pybind11/stl.h>
 
+#include <string>
+
 #include "clumpcore/contour.hpp"
 #include "clumpcore/medial_axis.hpp"
 #include "clumpcore/synthetic.hpp"
@@ -67,12 +69,22 @@ void export_geometry(pyb::module_& m) {
         [](const Array& a) { return to_tuple(min_enclosing_circle(to_polygon(a))); });
   m.def(
       "max_inscribed_circle",
-      [](const Array& a) {
+      [](const Array& a, const std::string& method) {
         const Polygon p = validate_polygon(to_polygon(a));
+        if (method != "auto" && method != "bnb" && method != "sdg")
+          throw InputError("max_inscribed_circle: method must be 'auto', 'bnb' or 'sdg', not '" + method + "'");
         pyb::gil_scoped_release nogil;
+        if (method == "sdg") return max_inscribed_circle_sdg(p);
+        if (method == "bnb") {
+          Circle c;
+          max_inscribed_circle_bnb(p, 0, c);
+          return c;
+        }
         return max_inscribed_circle(p);
       },
-      pyb::arg("outline"));
+      pyb::arg("outline"), pyb::arg("method") = "auto",
+      "Maximum inscribed circle. 'bnb': branch and bound with exact cell solves; 'sdg': read off "
+      "CGAL's segment Voronoi diagram; 'auto': bnb, falling back to sdg when bnb needs many cells.");
   m.def(
       "medial_axis",
       [](const Array& a) {

@@ -85,6 +85,25 @@ double BoundaryDistance::operator()(const Vec2& q) const {
   return best;
 }
 
+void BoundaryDistance::near(const Vec2& q, double rho, std::vector<int>& out) const {
+  const int n = static_cast<int>(p_.size());
+  const int x0 = std::clamp(static_cast<int>(std::floor((q.x() - rho - lo_.x()) / h_)), 0, nx_ - 1);
+  const int x1 = std::clamp(static_cast<int>(std::floor((q.x() + rho - lo_.x()) / h_)), 0, nx_ - 1);
+  const int y0 = std::clamp(static_cast<int>(std::floor((q.y() - rho - lo_.y()) / h_)), 0, ny_ - 1);
+  const int y1 = std::clamp(static_cast<int>(std::floor((q.y() + rho - lo_.y()) / h_)), 0, ny_ - 1);
+  const size_t first = out.size();
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      const size_t c = static_cast<size_t>(y) * nx_ + x;
+      for (int k = start_[c]; k < start_[c + 1]; ++k) {
+        const int e = items_[k];
+        if (dist_point_segment(q, p_[e], p_[(e + 1) % n]) <= rho) out.push_back(e);
+      }
+    }
+  std::sort(out.begin() + first, out.end());
+  out.erase(std::unique(out.begin() + first, out.end()), out.end());
+}
+
 namespace {
 
 // The diagram is built on coordinates relative to `origin`, rounded to a binary grid 2^-40 of
@@ -216,6 +235,6 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
   return ma;
 }
 
-Circle max_inscribed_circle(const Polygon& poly) { return medial_axis(poly, false).mic; }
+Circle max_inscribed_circle_sdg(const Polygon& poly) { return medial_axis(poly, false).mic; }
 
 }  // namespace clumpcore

@@ -24,14 +24,27 @@ struct MedialAxis {
 /// diagram yields no interior vertex.
 MedialAxis medial_axis(const Polygon& poly, bool with_edges = true);
 
-/// Maximum inscribed circle: the interior Voronoi vertex of largest clearance.
+/// Maximum inscribed circle of a validated polygon, exact to rounding (see mic.cpp): a branch
+/// and bound on the clearance isolates the cells that can hold the maximum, and each is solved
+/// exactly as the best Voronoi vertex of the few edges and reflex vertices that can be nearest
+/// there. The reported radius is the true clearance of the reported centre.
 Circle max_inscribed_circle(const Polygon& poly);
+
+/// The branch and bound alone; false (and `out` untouched) when it needed more than `budget`
+/// cells (budget <= 0: no limit).
+bool max_inscribed_circle_bnb(const Polygon& poly, int budget, Circle& out);
+
+/// The same circle read off the segment Voronoi diagram (medial_axis): slower, kept as an
+/// independent second method for tests and benchmarks.
+Circle max_inscribed_circle_sdg(const Polygon& poly);
 
 /// Distance from q to the polygon boundary using a bucket grid; for many queries on one polygon.
 class BoundaryDistance {
  public:
   explicit BoundaryDistance(const Polygon& poly);
   double operator()(const Vec2& q) const;
+  /// Indices (sorted, unique) of the edges within distance rho of q, appended to out.
+  void near(const Vec2& q, double rho, std::vector<int>& out) const;
 
  private:
   const Polygon& p_;
