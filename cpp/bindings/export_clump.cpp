@@ -27,6 +27,19 @@ void export_clump(pyb::module_& m) {
       },
       pyb::arg("circles"), pyb::arg("spacing"));
   m.def(
+      "union_outline",
+      [](const Array& circles, double px) {
+        const std::vector<Circle> cs = to_circles(circles);
+        Polygon p;
+        {
+          pyb::gil_scoped_release nogil;
+          p = union_outline(cs, px);
+        }
+        return to_array(p);
+      },
+      pyb::arg("circles"), pyb::arg("px"),
+      "Marching-squares outline of a union of circles rasterised at px pixels per unit.");
+  m.def(
       "make_clump",
       [](const Array& outline, const ClumpParams& cp, const RoundnessParams& rp) {
         const Polygon p = to_polygon(outline);

@@ -87,12 +87,19 @@ void export_geometry(pyb::module_& m) {
       "CGAL's segment Voronoi diagram; 'auto': bnb, falling back to sdg when bnb needs many cells.");
   m.def(
       "medial_axis",
-      [](const Array& a) {
+      [](const Array& a, const std::string& method, double spacing) {
         const Polygon p = validate_polygon(to_polygon(a));
+        if (method != "sdg" && method != "sampled")
+          throw InputError("medial_axis: method must be 'sdg' or 'sampled', not '" + method + "'");
         MedialAxis ma;
         {
           pyb::gil_scoped_release nogil;
-          ma = medial_axis(p, true);
+          if (method == "sdg") {
+            ma = medial_axis(p, true);
+          } else {
+            ma = sampled_medial_axis(p, spacing);
+            ma.mic = max_inscribed_circle(p);
+          }
         }
         pyb::array_t<int> e({static_cast<pyb::ssize_t>(ma.edges.size()), pyb::ssize_t(2)});
         auto w = e.mutable_unchecked<2>();
@@ -100,8 +107,10 @@ void export_geometry(pyb::module_& m) {
         pyb::array_t<double> r(static_cast<pyb::ssize_t>(ma.radius.size()), ma.radius.data());
         return pyb::make_tuple(to_array(ma.vertices), r, e, to_tuple(ma.mic));
       },
-      pyb::arg("outline"),
-      "Interior segment-Voronoi vertices, their clearances, edges and the max inscribed circle.");
+      pyb::arg("outline"), pyb::arg("method") = "sdg", pyb::arg("spacing") = 0.0,
+      "Interior Voronoi vertices, their clearances, edges and the max inscribed circle. 'sdg': "
+      "CGAL's segment Voronoi diagram (exact medial axis); 'sampled': Voronoi diagram of the "
+      "vertices with edges split at `spacing` (0: extent/128), about 10x faster.");
   m.def("dist_to_boundary", [](const Array& a, double x, double y) {
     return dist_to_boundary(to_polygon(a), Vec2(x, y));
   });

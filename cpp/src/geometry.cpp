@@ -302,14 +302,6 @@ bool InsideTest::operator()(const Vec2& q) const {
   return inside;
 }
 
-double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double l2 = ab.squaredNorm();
-  double t = l2 > 0 ? (q - a).dot(ab) / l2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  return (a + t * ab - q).norm();
-}
-
 double dist_to_boundary(const Polygon& p, const Vec2& q) {
   double d = INFINITY;
   const size_t n = p.size();

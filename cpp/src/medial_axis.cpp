@@ -3,6 +3,8 @@
 #include <CGAL/Segment_Delaunay_graph_2.h>
 #include <CGAL/Segment_Delaunay_graph_filtered_traits_2.h>
 #include <CGAL/Simple_cartesian.h>
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
 #include <cmath>
@@ -33,9 +35,10 @@ BoundaryDistance::BoundaryDistance(const Polygon& poly) : p_(poly) {
     hi = hi.cwiseMax(poly[i]);
     len += (poly[(i + 1) % n] - poly[i]).norm();
   }
-  // cells about four mean edge lengths wide, at most ~64 per side
+  // cells at least four mean edge lengths wide and 1/16 of the extent (empty interior cells are
+  // cheap to skip; edges in cells beyond the best distance are never looked at)
   const Vec2 ext = hi - lo_;
-  h_ = std::max({4.0 * len / n, ext.maxCoeff() / 64.0, 1e-300});
+  h_ = std::max({4.0 * len / n, ext.maxCoeff() / 16.0, 1e-300});
   nx_ = std::max(1, static_cast<int>(std::ceil(ext.x() / h_)) + 1);
   ny_ = std::max(1, static_cast<int>(std::ceil(ext.y() / h_)) + 1);
   std::vector<std::vector<int>> cells(static_cast<size_t>(nx_) * ny_);
@@ -54,7 +57,7 @@ BoundaryDistance::BoundaryDistance(const Polygon& poly) : p_(poly) {
   for (auto& c : cells) items_.insert(items_.end(), c.begin(), c.end());
 }
 
-double BoundaryDistance::operator()(const Vec2& q) const {
+double BoundaryDistance::operator()(const Vec2& q, double upper) const {
   // search rings of cells outward until the ring's inner distance exceeds the best found
   const int n = static_cast<int>(p_.size());
   const int cx = std::clamp(static_cast<int>((q.x() - lo_.x()) / h_), 0, nx_ - 1);
@@ -63,7 +66,7 @@ double BoundaryDistance::operator()(const Vec2& q) const {
   const double ox = std::max({lo_.x() - q.x(), q.x() - (lo_.x() + nx_ * h_), 0.0});
   const double oy = std::max({lo_.y() - q.y(), q.y() - (lo_.y() + ny_ * h_), 0.0});
   const double outside = std::hypot(ox, oy);
-  double best = INFINITY;
+  double best = upper;
   const int rmax = std::max(nx_, ny_);
   for (int ring = 0; ring <= rmax; ++ring) {
     if ((ring - 1) * h_ + outside > best) break;
@@ -73,11 +76,24 @@ double BoundaryDistance::operator()(const Vec2& q) const {
       for (int x = cx - ring; x <= cx + ring; x += (edge_row ? 1 : 2 * ring)) {
         if (x >= 0 && x < nx_) {
           const size_t c = static_cast<size_t>(y) * nx_ + x;
-          for (int k = start_[c]; k < start_[c + 1]; ++k) {
-            const int e = items_[k];
-            best = std::min(best, dist_point_segment(q, p_[e], p_[(e + 1) % n]));
+          if (start_[c] == start_[c + 1]) goto next;
+          {
+            // skip a cell whose box is already farther than the best edge
+            const double bx = lo_.x() + x * h_, by = lo_.y() + y * h_;
+            const double dx = std::max({bx - q.x(), q.x() - bx - h_, 0.0});
+            const double dy = std::max({by - q.y(), q.y() - by - h_, 0.0});
+            if (dx * dx + dy * dy > best * best) goto next;
+          }
+          {
+            double b2 = best * best;
+            for (int k = start_[c]; k < start_[c + 1]; ++k) {
+              const int e = items_[k];
+              b2 = std::min(b2, dist2_point_segment(q, p_[e], p_[e + 1 == n ? 0 : e + 1]));
+            }
+            best = std::sqrt(b2);
           }
         }
+      next:
         if (ring == 0) break;
       }
     }
@@ -161,6 +177,43 @@ void interior_vertices(const SDG& sdg, const Polygon& poly, const Snap& snap,
   }
 }
 
+// CGAL enumerates faces in an order that depends on memory addresses (its conflict-region
+// bookkeeping is keyed by handles), so the same polygon can list its Voronoi vertices in a
+// different order from run to run. Sort them (and renumber the edges) so that everything
+// downstream is reproducible; the circle of largest clearance becomes `mic`.
+void canonical_order(MedialAxis& ma) {
+  const size_t nv = ma.vertices.size();
+  std::vector<int> perm(nv), rank(nv);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
+    const Vec2 &u = ma.vertices[a], &v = ma.vertices[b];
+    return u.x() < v.x() || (u.x() == v.x() && (u.y() < v.y() || (u.y() == v.y() && ma.radius[a] < ma.radius[b])));
+  });
+  // degenerate (cocircular) configurations give several faces with the same dual point: they
+  // are one vertex, and merging them keeps the edge list independent of their order
+  std::vector<Vec2> vs;
+  std::vector<double> rs;
+  for (size_t i = 0; i < nv; ++i) {
+    const int k = perm[i];
+    if (vs.empty() || ma.vertices[k] != vs.back()) {
+      vs.push_back(ma.vertices[k]);
+      rs.push_back(ma.radius[k]);
+    }
+    rank[k] = static_cast<int>(vs.size()) - 1;
+  }
+  ma.vertices.swap(vs);
+  ma.radius.swap(rs);
+  std::vector<std::pair<int, int>> es;
+  for (const auto& e : ma.edges)
+    if (rank[e.first] != rank[e.second])
+      es.emplace_back(std::min(rank[e.first], rank[e.second]), std::max(rank[e.first], rank[e.second]));
+  ma.edges.swap(es);
+  std::sort(ma.edges.begin(), ma.edges.end());
+  ma.edges.erase(std::unique(ma.edges.begin(), ma.edges.end()), ma.edges.end());
+  const auto best = std::max_element(ma.radius.begin(), ma.radius.end());
+  ma.mic = {ma.vertices[static_cast<size_t>(best - ma.radius.begin())], *best};
+}
+
 }  // namespace
 
 MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
@@ -198,43 +251,66 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
       ma.edges.emplace_back(std::min(a->second, b->second), std::max(a->second, b->second));
     }
   }
-  // CGAL enumerates faces in an order that depends on memory addresses (its conflict-region
-  // bookkeeping is keyed by handles), so the same polygon can list its Voronoi vertices in a
-  // different order from run to run. Sort them (and renumber the edges) so that everything
-  // downstream is reproducible.
-  const size_t nv = ma.vertices.size();
-  std::vector<int> perm(nv), rank(nv);
-  std::iota(perm.begin(), perm.end(), 0);
-  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
-    const Vec2 &u = ma.vertices[a], &v = ma.vertices[b];
-    return u.x() < v.x() || (u.x() == v.x() && (u.y() < v.y() || (u.y() == v.y() && ma.radius[a] < ma.radius[b])));
-  });
-  // degenerate (cocircular) configurations give several faces with the same dual point: they
-  // are one vertex, and merging them keeps the edge list independent of their order
-  std::vector<Vec2> vs;
-  std::vector<double> rs;
-  for (size_t i = 0; i < nv; ++i) {
-    const int k = perm[i];
-    if (vs.empty() || ma.vertices[k] != vs.back()) {
-      vs.push_back(ma.vertices[k]);
-      rs.push_back(ma.radius[k]);
-    }
-    rank[k] = static_cast<int>(vs.size()) - 1;
-  }
-  ma.vertices.swap(vs);
-  ma.radius.swap(rs);
-  std::vector<std::pair<int, int>> es;
-  for (const auto& e : ma.edges)
-    if (rank[e.first] != rank[e.second])
-      es.emplace_back(std::min(rank[e.first], rank[e.second]), std::max(rank[e.first], rank[e.second]));
-  ma.edges.swap(es);
-  std::sort(ma.edges.begin(), ma.edges.end());
-  ma.edges.erase(std::unique(ma.edges.begin(), ma.edges.end()), ma.edges.end());
-  const auto best = std::max_element(ma.radius.begin(), ma.radius.end());
-  ma.mic = {ma.vertices[static_cast<size_t>(best - ma.radius.begin())], *best};
+  canonical_order(ma);
   return ma;
 }
 
 Circle max_inscribed_circle_sdg(const Polygon& poly) { return medial_axis(poly, false).mic; }
+
+MedialAxis sampled_medial_axis(const Polygon& poly, double spacing, double min_radius) {
+  using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using DT = CGAL::Delaunay_triangulation_2<Epick>;
+  const int n = static_cast<int>(poly.size());
+  Vec2 lo = poly[0], hi = poly[0];
+  for (const Vec2& v : poly) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  if (!(spacing > 0)) spacing = (hi - lo).maxCoeff() / 128;
+  // boundary samples about half a spacing apart or more: vertices closer than that to the last
+  // sample are skipped (pixel staircases), long edges are split
+  std::vector<Epick::Point_2> pts;
+  pts.reserve(static_cast<size_t>(n) * 2);
+  Vec2 last = poly[0];
+  pts.emplace_back(last.x(), last.y());
+  for (int i = 0; i < n; ++i) {
+    const Vec2 &a = poly[i], &b = poly[(i + 1) % n];
+    const int k = std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing)));
+    for (int j = 1; j <= k; ++j) {
+      if (i == n - 1 && j == k) break;  // back at the first sample
+      const Vec2 q = a + (b - a) * (static_cast<double>(j) / k);
+      if (j == k && (q - last).norm() < 0.5 * spacing) continue;
+      pts.emplace_back(q.x(), q.y());
+      last = q;
+    }
+  }
+  const DT dt(pts.begin(), pts.end());
+  const InsideTest inside(poly);
+  const BoundaryDistance dist(poly);
+  const double eps = 1e-12 * std::max({lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff(), 1.0});
+  MedialAxis ma;
+  std::unordered_map<const void*, int> index;  // face -> vertex number
+  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
+    const Epick::Point_2 c = CGAL::circumcenter(f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point());
+    const Vec2 q(c.x(), c.y());
+    // the face's corners are boundary points, so the clearance is at most their distance
+    const auto& v0 = f->vertex(0)->point();
+    const double R = std::hypot(v0.x() - q.x(), v0.y() - q.y());
+    if (!(R >= min_radius) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !inside(q)) continue;
+    const double r = dist(q, R * (1 + 1e-12));
+    if (r < min_radius) continue;
+    if (!(r > eps)) continue;
+    index[&*f] = static_cast<int>(ma.vertices.size());
+    ma.vertices.push_back(q);
+    ma.radius.push_back(r);
+  }
+  if (ma.vertices.empty())
+    throw ComputeError("Voronoi diagram of the outline has no vertex inside it (" + std::to_string(n) + " vertices)");
+  for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
+    const auto f = e->first, g = f->neighbor(e->second);
+    const auto a = index.find(&*f), b = index.find(&*g);
+    if (a != index.end() && b != index.end())
+      ma.edges.emplace_back(std::min(a->second, b->second), std::max(a->second, b->second));
+  }
+  canonical_order(ma);  // mic: the best vertex; callers wanting the exact circle replace it
+  return ma;
+}
 
 }  // namespace clumpcore

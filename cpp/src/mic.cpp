@@ -36,6 +36,7 @@ struct Cell {
   double f;   // clearance at the centre
   double ub;  // bound on the clearance inside
   bool tight = false;  // ub already sharpened by pair_bound
+  int list = -1;       // lists_ entry holding every edge that can be nearest in the cell, or -1
   bool operator<(const Cell& o) const { return ub < o.ub; }
 };
 
@@ -85,9 +86,21 @@ class Solver {
       const double e = cell.h * M_SQRT2;
       // the sites that can be nearest somewhere in the cell; asked only once the ring they lie
       // in is thin, since before that nearly every edge qualifies
+      // (a child's ball of candidates lies inside its parent's: |Δc| = e/2, |Δf| <= e/2, so a
+      // child filters its parent's list instead of asking the grid)
       near.clear();
       const double rho = std::abs(cell.f) + 2 * e;
-      if (2 * e < 0.25 * std::abs(cell.f) || e < 1e-6 * ext_) dist_.near(cell.c, rho, near);
+      if (cell.list >= 0) {
+        const double r2 = rho * rho;
+        for (int i : lists_[cell.list])
+          if (dist2_point_segment(cell.c, edges_[i].a, edges_[i].b) <= r2) near.push_back(i);
+      } else if (2 * e < 0.25 * std::abs(cell.f) || e < 1e-6 * ext_) {
+        dist_.near(cell.c, rho, near);
+      }
+      if (!near.empty() && (cell.list < 0 || near.size() < lists_[cell.list].size())) {
+        cell.list = static_cast<int>(lists_.size());
+        lists_.push_back(near);
+      }
       if (!cell.tight && !near.empty() && near.size() <= 48) {
         // sharpen the bound and queue the cell again under it: cells that only looked
         // promising wait, so the best point rises sooner and prunes more
@@ -108,7 +121,7 @@ class Solver {
       if (e < 1e-13 * ext_) continue;  // at the precision floor the centre is the answer
       const double h = cell.h / 2;
       for (int dy = -1; dy <= 1; dy += 2)
-        for (int dx = -1; dx <= 1; dx += 2) push(cell.c + Vec2(dx, dy) * h, h);
+        for (int dx = -1; dx <= 1; dx += 2) push(cell.c + Vec2(dx, dy) * h, h, cell.list);
     }
     if (!(best_.r > 0)) throw ComputeError("no interior point found for the inscribed circle");
     return true;
@@ -125,11 +138,19 @@ class Solver {
     if (f > best_.r) best_ = {q, f};
   }
 
-  void push(const Vec2& c, double h) {
-    const double f = clearance(c);
+  // `list`: the parent's candidate edges, which hold the child centre's nearest edge
+  void push(const Vec2& c, double h, int list = -1) {
+    double f;
+    if (list >= 0) {
+      double d2 = INFINITY;
+      for (int i : lists_[list]) d2 = std::min(d2, dist2_point_segment(c, edges_[i].a, edges_[i].b));
+      f = inside_(c) ? std::sqrt(d2) : -std::sqrt(d2);
+    } else {
+      f = clearance(c);
+    }
     if (f > best_.r) best_ = {c, f};
     const double ub = f + h * M_SQRT2;
-    if (ub > best_.r) queue_.push({c, h, f, ub});
+    if (ub > best_.r) queue_.push({c, h, f, ub, false, list});
   }
 
   // A sharper bound than f(c) + e: the clearance is at most the mean of the distances to any two
@@ -146,9 +167,20 @@ class Solver {
         corner_d_[4 * k + j] = dist_point_segment(q, a, b);
       }
     }
+    // sites in order of their nearest corner: a pair is worth at least the mean of its members'
+    // nearest-corner distances, so the scan stops once that reaches the bound
+    order_.resize(K);
+    lo_d_.resize(K);
+    for (int k = 0; k < K; ++k) {
+      order_[k] = k;
+      lo_d_[k] = std::min(std::min(corner_d_[4 * k], corner_d_[4 * k + 1]), std::min(corner_d_[4 * k + 2], corner_d_[4 * k + 3]));
+    }
+    std::sort(order_.begin(), order_.end(), [&](int a, int b) { return lo_d_[a] < lo_d_[b]; });
     double ub = cell.ub;
-    for (int i = 0; i < K; ++i)
-      for (int k = i; k < K; ++k) {
+    for (int a = 0; a < K && lo_d_[order_[a]] < ub; ++a)
+      for (int b = a; b < K; ++b) {
+        const int i = order_[a], k = order_[b];
+        if (0.5 * (lo_d_[i] + lo_d_[k]) >= ub) break;
         double m = 0;
         for (int j = 0; j < 4; ++j) m = std::max(m, corner_d_[4 * i + j] + corner_d_[4 * k + j]);
         ub = std::min(ub, m / 2);
@@ -266,7 +298,9 @@ class Solver {
   Circle best_{Vec2::Zero(), -INFINITY};
   std::priority_queue<Cell> queue_;
   std::vector<int> lines_, points_;
-  std::vector<double> corner_d_;
+  std::vector<std::vector<int>> lists_;
+  std::vector<double> corner_d_, lo_d_;
+  std::vector<int> order_;
   const std::vector<int>* near_ = nullptr;
   const Cell* cell_ = nullptr;
   int popped_ = 0;
@@ -282,10 +316,13 @@ bool max_inscribed_circle_bnb(const Polygon& poly, int budget, Circle& out) {
 }
 
 Circle max_inscribed_circle(const Polygon& poly) {
-  // Typical grains need 30-100 cells. Past 200 the segment Voronoi diagram is cheaper, and
-  // just as exact.
+  // Typical grains need 30-100 cells (about 3 us each), long smooth ridges (elongated grains)
+  // up to a few per vertex. Past six per vertex the segment Voronoi diagram (15-30 us per
+  // vertex) is the cheaper way to finish, and just as exact: the worst case costs about twice
+  // the diagram alone.
   Circle c;
-  return max_inscribed_circle_bnb(poly, 200, c) ? c : max_inscribed_circle_sdg(poly);
+  const int budget = std::max(500, 6 * static_cast<int>(poly.size()));
+  return max_inscribed_circle_bnb(poly, budget, c) ? c : max_inscribed_circle_sdg(poly);
 }
 
 }  // namespace clumpcore

@@ -86,18 +86,7 @@ class Clump:
 
 def union_outline(circles: np.ndarray, px: int = 256) -> np.ndarray:
     """Marching-squares outline of a union of circles rasterised at px pixels per unit."""
-    lo = (circles[:, :2] - circles[:, 2:3]).min(0)
-    hi = (circles[:, :2] + circles[:, 2:3]).max(0)
-    n = np.ceil((hi - lo) * px).astype(int) + 5
-    img = np.zeros((n[1], n[0]), np.uint8)
-    for x, y, r in circles:
-        cx, cy, rr = (x - lo[0]) * px + 2, (y - lo[1]) * px + 2, r * px
-        x0, x1 = int(max(cx - rr - 1, 0)), int(min(cx + rr + 2, n[0]))
-        y0, y1 = int(max(cy - rr - 1, 0)), int(min(cy + rr + 2, n[1]))
-        yy, xx = np.mgrid[y0:y1, x0:x1]
-        img[y0:y1, x0:x1] |= ((xx - cx) ** 2 + (yy - cy) ** 2 <= rr * rr).astype(np.uint8)
-    poly = _core.trace_outline(img)
-    return (poly - 2) / px + lo
+    return _core.union_outline(np.asarray(circles, float), float(px))
 
 
 def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MAX_DEV,

@@ -21,6 +21,14 @@ struct UnionProps {
 /// by 20-point Gauss–Legendre, exact to rounding for these trigonometric polynomials).
 UnionProps union_properties(const std::vector<Circle>& circles);
 
+/// Outer outline of a union of circles: marching squares on a raster with `px` pixels per unit
+/// (same convention as the Python union_outline: pixel centres at lo + (j − 2, i − 2)/px, where
+/// lo is the low corner of the circles' bounding box), in the circles' own units.
+Polygon union_outline(const std::vector<Circle>& circles, double px);
+
+/// Area of the union alone, in closed form over the free arcs (cheaper than union_properties).
+double union_area(const std::vector<Circle>& circles);
+
 /// Points on the union's boundary (uncovered arcs), about `spacing` apart.
 std::vector<Vec2> union_boundary_points(const std::vector<Circle>& circles, double spacing);
 

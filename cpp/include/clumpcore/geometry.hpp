@@ -1,6 +1,7 @@
 // Plane geometry on closed polygons: areas, moments, hulls, bounding shapes, distances.
 #pragma once
 
+#include <cmath>
 #include <Eigen/Core>
 #include <stdexcept>
 #include <string>
@@ -69,7 +70,18 @@ Circle min_enclosing_circle(const Polygon& pts);
 /// Even-odd point-in-polygon test.
 bool point_in_polygon(const Polygon& p, const Vec2& q);
 
-double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b);
+/// Squared distance from q to the segment ab.
+inline double dist2_point_segment(const Vec2& q, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double l2 = ab.squaredNorm();
+  double t = l2 > 0 ? (q - a).dot(ab) / l2 : 0.0;
+  t = t < 0 ? 0.0 : (t > 1 ? 1.0 : t);
+  return (a + t * ab - q).squaredNorm();
+}
+
+inline double dist_point_segment(const Vec2& q, const Vec2& a, const Vec2& b) {
+  return std::sqrt(dist2_point_segment(q, a, b));
+}
 
 /// Distance from p to the line through a and b (to a when a == b).
 double dist_point_line(const Vec2& p, const Vec2& a, const Vec2& b);

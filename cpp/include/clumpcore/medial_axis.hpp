@@ -2,6 +2,7 @@
 // diagram (segment Delaunay graph) of the polygon's edges.
 #pragma once
 
+#include <cmath>
 #include <utility>
 #include <vector>
 
@@ -24,6 +25,15 @@ struct MedialAxis {
 /// diagram yields no interior vertex.
 MedialAxis medial_axis(const Polygon& poly, bool with_edges = true);
 
+/// Approximate medial axis from the ordinary Voronoi diagram (CGAL's Delaunay triangulation) of
+/// the polygon's vertices, with edges longer than `spacing` subdivided (spacing <= 0: 1/128 of
+/// the polygon's extent). Its interior vertices approach the medial axis as the boundary samples
+/// get denser (they lie within about half a sample spacing of it); each clearance is still the
+/// exact distance to the polygon. Some 10x cheaper than medial_axis on pixel outlines. `mic` is
+/// its vertex of largest clearance, within about half a spacing of max_inscribed_circle.
+/// Vertices of clearance below `min_radius` are left out (with their edges).
+MedialAxis sampled_medial_axis(const Polygon& poly, double spacing = 0, double min_radius = 0);
+
 /// Maximum inscribed circle of a validated polygon, exact to rounding (see mic.cpp): a branch
 /// and bound on the clearance isolates the cells that can hold the maximum, and each is solved
 /// exactly as the best Voronoi vertex of the few edges and reflex vertices that can be nearest
@@ -42,7 +52,9 @@ Circle max_inscribed_circle_sdg(const Polygon& poly);
 class BoundaryDistance {
  public:
   explicit BoundaryDistance(const Polygon& poly);
-  double operator()(const Vec2& q) const;
+  /// `upper`: a known bound (the distance to some boundary point), which prunes the search; the
+  /// result is min(upper, true distance).
+  double operator()(const Vec2& q, double upper = INFINITY) const;
   /// Indices (sorted, unique) of the edges within distance rho of q, appended to out.
   void near(const Vec2& q, double rho, std::vector<int>& out) const;
 
