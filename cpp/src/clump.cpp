@@ -190,32 +190,76 @@ namespace {
 
 // Area of a growing union of circles, kept up to date as circles are added: by Green's theorem
 // the area is a sum over circles of an integral over each one's free arcs, and adding a circle
-// changes only the terms of the circles it overlaps.
+// changes only the terms of the circles it overlaps. The arc each pair covers on each other is
+// found once, when the second of them arrives.
 class UnionArea {
  public:
   double area() const { return area_; }
   void add(const Circle& c) {
+    const size_t k = cs_.size();
     cs_.push_back(c);
-    const size_t k = cs_.size() - 1;
+    cover_.emplace_back();
+    buried_.push_back(0);
     term_.push_back(0);
-    for (size_t i = 0; i <= k; ++i)
-      if (i == k || (cs_[i].c - c.c).norm() < cs_[i].r + c.r) {
-        area_ -= term_[i];
-        term_[i] = term(i);
-        area_ += term_[i];
-      }
+    touched_.clear();
+    for (size_t i = 0; i < k; ++i) {
+      const double d = (cs_[i].c - c.c).norm();
+      if (d >= cs_[i].r + c.r) continue;
+      cover(i, k, d);
+      cover(k, i, d);
+      touched_.push_back(i);
+    }
+    touched_.push_back(k);
+    for (size_t i : touched_) {
+      area_ -= term_[i];
+      term_[i] = term(i);
+      area_ += term_[i];
+    }
   }
 
  private:
-  double term(size_t i) const {
+  // record the arc of circle i that circle j covers (the rules of free_arcs)
+  void cover(size_t i, size_t j, double d) {
+    const Circle &ci = cs_[i], &cj = cs_[j];
+    if (d + ci.r <= cj.r) {
+      if (!(d == 0 && ci.r == cj.r && i < j)) buried_[i] = 1;
+      return;
+    }
+    if (d + cj.r <= ci.r) return;
+    const double phi = std::atan2(cj.c.y() - ci.c.y(), cj.c.x() - ci.c.x());
+    const double ca = (ci.r * ci.r + d * d - cj.r * cj.r) / (2 * ci.r * d);
+    const double al = std::acos(std::clamp(ca, -1.0, 1.0));
+    const double a = std::fmod(phi - al + 4 * M_PI, 2 * M_PI), b = a + 2 * al;
+    if (b > 2 * M_PI) {
+      cover_[i].emplace_back(a, 2 * M_PI);
+      cover_[i].emplace_back(0, b - 2 * M_PI);
+    } else {
+      cover_[i].emplace_back(a, b);
+    }
+  }
+
+  double term(size_t i) {
+    if (buried_[i]) return 0;
+    auto& cov = cover_[i];
+    std::sort(cov.begin(), cov.end());
     const double cx = cs_[i].c.x(), cy = cs_[i].c.y(), r = cs_[i].r;
-    double a2 = 0;
-    for (const auto& [a, b] : free_arcs(cs_, i))
+    double a2 = 0, t = 0;
+    auto arc = [&](double a, double b) {
       a2 += r * r * (b - a) + r * (cx * (std::sin(b) - std::sin(a)) - cy * (std::cos(b) - std::cos(a)));
+    };
+    for (const auto& [a, b] : cov) {
+      if (a > t) arc(t, a);
+      t = std::max(t, b);
+    }
+    if (t < 2 * M_PI) arc(t, 2 * M_PI);
     return 0.5 * a2;
   }
+
   std::vector<Circle> cs_;
+  std::vector<std::vector<std::pair<double, double>>> cover_;
+  std::vector<char> buried_;
   std::vector<double> term_;
+  std::vector<size_t> touched_;
   double area_ = 0;
 };
 
@@ -270,6 +314,22 @@ class Coverage {
   }
 
   long covered() const { return n_cov_; }
+
+  /// The samples inside a circle as (word, bits) pairs, for repeated counting.
+  using Footprint = std::vector<std::pair<uint32_t, uint64_t>>;
+  Footprint footprint(const Circle& c) const {
+    Footprint fp;
+    spans(c, [&](size_t w, uint64_t mask) {
+      if (const uint64_t m = inside_[w] & mask) fp.emplace_back(static_cast<uint32_t>(w), m);
+    });
+    return fp;
+  }
+
+  int gain(const Footprint& fp) const {
+    int n = 0;
+    for (const auto& [w, m] : fp) n += popcount64(m & ~covered_[w]);
+    return n;
+  }
 
   /// Samples inside the circle not yet covered.
   int gain(const Circle& c) const {
@@ -326,9 +386,17 @@ void deviation(const Polygon& grain, const BoundaryDistance& gdist, const std::v
   const Polygon gp = resample_uniform(grain, std::max(64, static_cast<int>(perimeter(grain) / h)));
   double mx = 0, sum = 0;
   size_t cnt = 0;
+  size_t last = 0;  // the nearest circle of the previous sample: a good first guess
   for (const Vec2& p : gp) {
-    double d = INFINITY;
-    for (const Circle& c : cs) d = std::min(d, (p - c.c).norm() - c.r);
+    double d = (p - cs[last].c).norm() - cs[last].r;
+    for (size_t k = 0; k < cs.size(); ++k) {
+      const Circle& c = cs[k];
+      const double lim = d + c.r;  // circle k is nearer only if |p - c| < d + r
+      const double q2 = (p - c.c).squaredNorm();
+      if (lim <= 0 || q2 >= lim * lim) continue;
+      const double dk = std::sqrt(q2) - c.r;
+      if (dk < d) d = dk, last = k;
+    }
     d = std::max(d, 0.0);
     mx = std::max(mx, d), sum += d, ++cnt;
   }
@@ -380,7 +448,7 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
     // samples along the edges longer than two grid steps, about two grid steps apart (the
     // vertices of the sampled axis are already that dense elsewhere)
     const Vec2 pa = to_norm(ma.vertices[a]), pb = to_norm(ma.vertices[b]);
-    const int k = static_cast<int>(std::ceil((pb - pa).norm() / (2 * h)));
+    const int k = static_cast<int>(std::ceil((pb - pa).norm() / (4 * h)));
     const double ra = ma.radius[a] / out.scale, rb = ma.radius[b] / out.scale;
     for (int j = 1; j < k; ++j) {
       const double t = static_cast<double>(j) / k;
@@ -430,7 +498,13 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
 
   // coverage samples on a grid inside the grain
   Coverage cov(g, h);
-  auto gain_of = [&](int k) { return cov.gain(cand[k]); };
+  // footprints of the candidates, made when a candidate is first counted
+  std::vector<Coverage::Footprint> fps(cand.size());
+  std::vector<char> has_fp(cand.size(), 0);
+  auto gain_of = [&](int k) {
+    if (!has_fp[k]) fps[k] = cov.footprint(cand[k]), has_fp[k] = 1;
+    return cov.gain(fps[k]);
+  };
   for (const Circle& c : sel) cov.add(c);
 
   UnionArea uarea;
@@ -440,7 +514,7 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
     // and real grains at AR 0.9-0.995); the exact union area is only worth computing near the
     // target
     const double ar_est = cov.covered() * h * h / out.grain_area;
-    if (ar_est < cp.target_ar - 0.01 && cp.max_dev <= 0) return false;
+    if (ar_est < cp.target_ar - 0.0075 && cp.max_dev <= 0) return false;
     while (added < sel.size()) uarea.add(sel[added++]);
     out.clump_area = uarea.area();
     out.ar = out.clump_area / out.grain_area;

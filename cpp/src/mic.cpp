@@ -113,7 +113,7 @@ class Solver {
           continue;
         }
       }
-      const size_t kmax = e < 1e-6 * ext_ ? 16 : 6;
+      const size_t kmax = e < 1e-6 * ext_ ? 16 : 10;
       if (!near.empty() && near.size() <= kmax) {
         solve(cell, near);
         continue;

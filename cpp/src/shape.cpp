@@ -245,12 +245,14 @@ class CornerFinder {
   bool corner_part(int j) const { return radius_of(j) <= prm_.flat_factor * r_ins_; }
 
   // fit a circle to outline points [a, b) (unrolled indices) and apply the acceptance rules
-  bool accept(int a, int b, Corner& out) const {
+  // (`fit`, when given, receives the fitted circle whether or not it is accepted)
+  bool accept(int a, int b, Corner& out, Circle* fit = nullptr) const {
     if (b - a < min_points_) return false;
     Polygon pts;
     pts.reserve(b - a);
     for (int i = a; i < b; ++i) pts.push_back(s_[i % n_]);
     const Circle c = fit_circle(pts);
+    if (fit) *fit = c;
     if (!std::isfinite(c.r) || !inside_(c.c)) return false;
     // a corner is sharper than the inscribed circle (up to the fit tolerance, for discs)
     if (c.r > (1 + prm_.fit_tolerance) * r_ins_) return false;
@@ -278,7 +280,8 @@ class CornerFinder {
   void process(Run run, std::vector<Corner>& out) const {
     int a = idx(run.k0), b = idx(run.k1) + 1;
     Corner c;
-    if (accept(a, b, c)) {
+    Circle f{Vec2::Zero(), NAN};
+    if (accept(a, b, c, &f)) {
       out.push_back(c);
       return;
     }
@@ -288,16 +291,14 @@ class CornerFinder {
       process({mid, run.k1}, out);
       return;
     }
-    // peel the end point farther from the current fit until the fit is accepted
+    // peel the end point farther from the current fit until the fit is accepted (each
+    // rejected fit is reused to choose the next end to peel)
     while (b - a - 1 >= min_points_) {
-      Polygon pts;
-      for (int i = a; i < b; ++i) pts.push_back(s_[i % n_]);
-      const Circle f = fit_circle(pts);
       if (!std::isfinite(f.r)) return;
       const double ea = std::abs((s_[a % n_] - f.c).norm() - f.r);
       const double eb = std::abs((s_[(b - 1) % n_] - f.c).norm() - f.r);
       (ea > eb) ? ++a : --b;
-      if (accept(a, b, c)) {
+      if (accept(a, b, c, &f)) {
         out.push_back(c);
         return;
       }
