@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import clumpcore as cc
-from clumpcore import synthetic as sy
+from clumpcore import _core, synthetic as sy
 
 SHAPES = [sy.disc(), sy.rounded_polygon(4, 1, 0.3, 0.3), sy.rounded_polygon(3, 1, 0.25, 0.2),
           sy.rounded_rectangle(1, 0.5, 0.25, 0.4), sy.rounded_polygon(6, 1, 0.15, 0.1),
@@ -25,6 +25,28 @@ SHAPES = [sy.disc(), sy.rounded_polygon(4, 1, 0.3, 0.3), sy.rounded_polygon(3, 1
 
 def grains_at(dpx):
     return [cc.grains_from_mask(sy.rasterize(s, dpx) > 0).grains[0] for s in SHAPES]
+
+
+def time_mic(outlines, method, reps):
+    """median over outlines of the median time of one max_inscribed_circle call"""
+    per = []
+    for o in outlines:
+        ts = []
+        for _ in range(reps):
+            t = time.perf_counter()
+            _core.max_inscribed_circle(o, method)
+            ts.append(time.perf_counter() - t)
+        per.append(statistics.median(ts))
+    return statistics.median(per)
+
+
+def mic_section(outlines, reps):
+    """the default MIC (branch and bound) against CGAL's segment Voronoi diagram, same outlines"""
+    new, sdg = time_mic(outlines, "auto", reps), time_mic(outlines, "sdg", reps)
+    diff = max(abs(_core.max_inscribed_circle(o).r - _core.max_inscribed_circle(o, "sdg").r)
+               / _core.max_inscribed_circle(o, "sdg").r for o in outlines)
+    return {"grains": len(outlines), "ms_bnb": 1e3 * new, "ms_segment_voronoi": 1e3 * sdg,
+            "speedup": sdg / new, "max_rel_diff_r": diff}
 
 
 def time_batch(grains, threads, reps):
@@ -58,17 +80,26 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--peer", help="python with partimorph installed")
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "grains"))
     a = ap.parse_args()
-    res = {"machine_cores": os.cpu_count(), "sizes": {}}
+    res = {"machine_cores": os.cpu_count(), "sizes": {}, "mic": {}}
     for dpx in (64, 256, 1024):
         gs = grains_at(dpx) * (8 if dpx <= 256 else 2)
         t1 = time_batch(gs, 1, a.reps)
         tn = time_batch(gs, 0, a.reps)
         ms, _ = cc.measure_many(gs[:len(SHAPES)], progress=False)
         errs = [abs(m.R - s.R) for m, s in zip(ms, SHAPES) if np.isfinite(s.R) and np.isfinite(m.R)]
+        res["mic"][f"synthetic_{dpx}px"] = mic_section([g.outline for g in gs[:len(SHAPES)]], a.reps)
         res["sizes"][dpx] = {"ms_per_grain_1thread": 1e3 * t1, "ms_per_grain_all_cores": 1e3 * tn,
                              "speedup_all_cores": t1 / tn, "R_abs_err_median": float(np.median(errs)),
                              "R_abs_err_max": float(np.max(errs))}
+    real = os.path.join(a.data, "barton_creek_mask.png")
+    if os.path.exists(real):
+        gs = sorted(cc.read_grains(real, min_area=2000).grains, key=lambda g: -g.area_px)[:40]
+        res["real"] = {"source": "barton_creek_mask.png, 40 largest grains",
+                       "d_px_median": float(np.median([2 * np.sqrt(g.area_px / np.pi) for g in gs])),
+                       "ms_per_grain_1thread": 1e3 * time_batch(gs, 1, a.reps)}
+        res["mic"]["real"] = mic_section([g.outline for g in gs], a.reps)
     if a.peer:
         with tempfile.TemporaryDirectory() as d:
             import cv2
