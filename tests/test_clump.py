@@ -35,6 +35,38 @@ def test_union_properties_match_fine_raster(seed):
     assert j == pytest.approx(rj, rel=1e-3)
 
 
+def _reference_union_raster(circles, px):
+    """the raster union_outline documents, built here in numpy"""
+    lo = (circles[:, :2] - circles[:, 2:3]).min(0)
+    hi = (circles[:, :2] + circles[:, 2:3]).max(0)
+    n = np.ceil((hi - lo) * px).astype(int) + 5
+    yy, xx = np.mgrid[0:n[1], 0:n[0]]
+    img = np.zeros((n[1], n[0]), np.uint8)
+    for x, y, r in circles:
+        cx, cy, rr = (x - lo[0]) * px + 2, (y - lo[1]) * px + 2, r * px
+        img |= ((xx - cx) ** 2 + (yy - cy) ** 2 <= rr * rr).astype(np.uint8)
+    return img, lo
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_union_outline_is_the_documented_raster_traced(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 15))
+    circles = np.column_stack([rng.uniform(-0.3, 0.3, (n, 2)), rng.uniform(0.1, 0.35, n)])
+    px = float(rng.choice([40, 128, 333]))
+    img, lo = _reference_union_raster(circles, px)
+    ref = (_core.trace_outline(img) - 2) / px + lo
+    out = _core.union_outline(circles, px)
+    assert out.shape == ref.shape and np.abs(out - ref).max() < 1e-12
+    # and its area converges on the exact union area as the raster gets finer
+    fine = _core.union_outline(circles, 2000.0)
+    x, y = fine[:, 0], fine[:, 1]
+    a = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    assert a == pytest.approx(_core.union_properties(circles)[0], rel=2e-3)
+    with pytest.raises(ValueError, match="px"):
+        _core.union_outline(circles, 0.0)
+
+
 def test_union_rejects_bad_circles():
     with pytest.raises(ValueError, match="radius"):
         _core.union_properties(np.array([[0, 0, -1.0]]))

@@ -144,3 +144,31 @@ def test_bnb_and_segment_voronoi_agree(name):
 def test_mic_method_is_checked():
     with pytest.raises(ValueError, match="method"):
         _core.max_inscribed_circle(np.array([[0, 0], [1, 0], [0, 1.0]]), "fast")
+
+
+@pytest.mark.parametrize("name", ["pixel rounded rectangle", "pixel disc", "pixel 6-gon", "L shape", "comb",
+                                  "5000 vertices", "star 12"])
+def test_sampled_medial_axis_follows_the_exact_one(name):
+    """The clump generator's medial axis (Voronoi diagram of boundary samples): vertices inside
+    with their exact clearance, and the best of them within a sample spacing of the exact
+    inscribed circle."""
+    poly = _hard_polygons()[name]
+    ext = (poly.max(0) - poly.min(0)).max()
+    spacing = ext / 128
+    v, r, e, mic = _core.medial_axis(poly, "sampled")
+    vx, rx, ex, micx = _core.medial_axis(poly, "sdg")
+    assert len(v) > 3 and len(e) > 0 and e.max() < len(v)
+    assert mic[2] == pytest.approx(micx[2], rel=1e-12)          # the exact circle is attached
+    for q, rq in zip(v[::5], r[::5]):
+        assert _inside(poly, q)
+        assert _seg_dist(poly, q) == pytest.approx(rq, rel=1e-12)
+    # its best vertex is within a sample spacing of the maximum inscribed circle
+    assert micx[2] - r.max() <= spacing
+    # ... and converges on it as the samples get denser
+    _, rf, _, _ = _core.medial_axis(poly, "sampled", spacing / 8)
+    assert micx[2] - rf.max() <= spacing / 8
+
+
+def test_medial_axis_method_is_checked():
+    with pytest.raises(ValueError, match="method"):
+        _core.medial_axis(np.array([[0, 0], [1, 0], [0, 1.0]]), "exact")

@@ -83,21 +83,6 @@ std::vector<std::pair<double, double>> free_arcs(const std::vector<Circle>& cs, 
 
 }  // namespace
 
-double union_area(const std::vector<Circle>& cs) {
-  if (cs.empty()) return 0;
-  Vec2 o = Vec2::Zero();  // local origin for precision
-  for (const Circle& c : cs) o += c.c;
-  o /= static_cast<double>(cs.size());
-  // Green's theorem over the free arcs: ½∮(x dy − y dx) in closed form on each arc
-  double A = 0;
-  for (size_t i = 0; i < cs.size(); ++i) {
-    const double cx = cs[i].c.x() - o.x(), cy = cs[i].c.y() - o.y(), r = cs[i].r;
-    for (const auto& [a, b] : free_arcs(cs, i))
-      A += 0.5 * (r * r * (b - a) + r * (cx * (std::sin(b) - std::sin(a)) - cy * (std::cos(b) - std::cos(a))));
-  }
-  return A;
-}
-
 Polygon union_outline(const std::vector<Circle>& cs, double px) {
   if (cs.empty()) throw InputError("union_outline: no circles");
   if (!(px > 0) || !std::isfinite(px)) throw InputError("union_outline: px must be positive");

@@ -26,9 +26,6 @@ UnionProps union_properties(const std::vector<Circle>& circles);
 /// lo is the low corner of the circles' bounding box), in the circles' own units.
 Polygon union_outline(const std::vector<Circle>& circles, double px);
 
-/// Area of the union alone, in closed form over the free arcs (cheaper than union_properties).
-double union_area(const std::vector<Circle>& circles);
-
 /// Points on the union's boundary (uncovered arcs), about `spacing` apart.
 std::vector<Vec2> union_boundary_points(const std::vector<Circle>& circles, double spacing);
 
