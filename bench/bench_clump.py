@@ -45,18 +45,19 @@ def stats(v):
     return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95))} if len(v) else None
 
 
-def trade(grains, targets, with_R=True):
+def trade(grains, targets, with_R=True, guard=True):
     rows = []
     for t in targets:
         n, ar, haus, mean, dR, dt = [], [], [], [], [], []
         for g in grains:
             t0 = time.perf_counter()
-            c = cc.make_clump(g, ar=t, measure_self=with_R)
+            tol = {} if guard else {"r_tol": None, "s_tol": None}
+            c = cc.make_clump(g, ar=t, measure_self=with_R, **tol)
             dt.append(time.perf_counter() - t0)
             n.append(c.n_c), ar.append(c.ar), haus.append(c.hausdorff), mean.append(c.mean_dev)
             if with_R:
                 dR.append(abs(c.R - c.R_grain))
-        row = {"target_ar": t, "n_c": stats(n), "ar": stats(ar), "hausdorff": stats(haus),
+        row = {"target_ar": t, "shape_guard": guard and t >= 0.99, "n_c": stats(n), "ar": stats(ar), "hausdorff": stats(haus),
                "mean_dev": stats(mean), "ms_per_grain": 1e3 * statistics.median(dt)}
         if with_R:
             row["abs_dR"] = stats(dR)
@@ -86,14 +87,15 @@ def main():
     ap.add_argument("--plot")
     a = ap.parse_args()
     syn = synthetic_grains()
-    res = {"synthetic": {"grains": len(syn), "trade": trade(syn, TARGETS), "timing_256px": timing(syn)}}
+    res = {"synthetic": {"grains": len(syn), "trade": trade(syn, TARGETS) + trade(syn, [0.995], guard=False),
+                         "timing_256px": timing(syn)}}
     path = os.path.join(a.data, "barton_creek_mask.png")
     if os.path.exists(path):
         gs = cc.read_grains(path, min_area=2000).grains
         gs = sorted(gs, key=lambda g: -g.area_px)[:a.real]
         res["real"] = {"source": "barton_creek_mask.png (largest grains)", "grains": len(gs),
                        "d_px_median": float(np.median([2 * np.sqrt(g.area_px / np.pi) for g in gs])),
-                       "trade": trade(gs, TARGETS), "timing": timing(gs, 1)}
+                       "trade": trade(gs, TARGETS) + trade(gs, [0.995], guard=False), "timing": timing(gs, 1)}
     print(json.dumps(res, indent=1))
     if a.plot:
         import matplotlib
@@ -103,7 +105,7 @@ def main():
         for key, style in (("synthetic", "o-"), ("real", "s--")):
             if key not in res:
                 continue
-            tr = res[key]["trade"]
+            tr = [r for r in res[key]["trade"] if r["shape_guard"] or r["target_ar"] < 0.99]
             x = [r["target_ar"] for r in tr]
             axs[0].plot(x, [r["n_c"]["median"] for r in tr], style, label=f"{key} median")
             axs[0].plot(x, [r["n_c"]["p95"] for r in tr], style, alpha=0.4, label=f"{key} p95")

@@ -139,19 +139,31 @@ SHAPES_200PX = [sy.ellipse(1, 0.6), sy.rounded_rectangle(1, 0.5, 0.25, 0.4), sy.
                 sy.rounded_rectangle(1, 0.3, 0.08, -0.5), sy.rounded_polygon(4, 1, 1.0, 0.7)]
 
 
-def test_default_clump_keeps_S_and_mostly_R():
-    """S within 0.02 for every shape. R: the issue asks for 0.05 per grain; measured, 5-6 of these
-    7 shapes meet it and the rest miss by up to ~0.1 (a clump's flat sides are scalloped by its
-    circles and can read as one broad extra corner), so what is asserted is the median
-    (<= 0.05) and the worst case (<= 0.1); bench/RESULTS.md reports the spread."""
-    dR, dS = [], []
+def test_default_clump_keeps_R_and_S():
+    """The issue's tolerances at the default setting (the shape guard makes a clump again with a
+    higher target or a finer grid when the first one misses): R within 0.05, S within 0.02 for
+    every shape at 240 px. Without the guard some miss (asserted too, so the guard is needed)."""
+    dR, dS, dR0 = [], [], []
     for shape in SHAPES_200PX:
-        c = cc.make_clump(grain(shape, 240))
-        dR.append(abs(c.R - c.R_grain))
-        dS.append(abs(c.S - c.S_grain))
+        for ang in (0.0, 0.7):
+            g = grain(shape, 240, ang)
+            c = cc.make_clump(g)
+            dR.append(abs(c.R - c.R_grain))
+            dS.append(abs(c.S - c.S_grain))
+            c0 = cc.make_clump(g, r_tol=None, s_tol=None)
+            dR0.append(abs(c0.R - c0.R_grain))
+            assert c.n_c >= 1 and (c.n_c >= c0.n_c or abs(c.R - c.R_grain) <= abs(c0.R - c0.R_grain))
     assert max(dS) <= 0.02
-    assert np.median(dR) <= 0.05
-    assert max(dR) <= 0.1
+    assert max(dR) <= 0.05, dR
+    assert max(dR) <= max(dR0)
+
+
+def test_shape_guard_is_only_used_when_needed():
+    g = grain(sy.ellipse(1, 0.6), 240)
+    c = cc.make_clump(g)
+    assert c.extra["ar_target"] == cc.DEFAULT_AR and c.extra["grid"] == 0.01   # no retry needed
+    c = cc.make_clump(g, r_tol=0.0, s_tol=0.0, retries=1)                        # forced to retry once
+    assert c.extra["ar_target"] in (cc.DEFAULT_AR, 1 - (1 - cc.DEFAULT_AR) / 2)
 
 
 def _star(n_pts, spikes, depth):

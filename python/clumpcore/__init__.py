@@ -8,7 +8,7 @@ DEM engine (``clumpcore.dem``).
 from ._core import InputError, ComputeError  # noqa: F401
 from .image import Grain, GrainSet, read_grains, grains_from_mask
 from .shape import Measurement, RoundnessParams, measure, measure_many, params
-from .clump import Clump, make_clump, clump_params
+from .clump import Clump, make_clump, clump_params, DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL
 from .library import ClumpLibrary
 from .psd import RosinRammler, TabulatedPSD, fractions
 from .sampling import ShapeDistribution
@@ -21,7 +21,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask",
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
-    "Clump", "make_clump", "clump_params", "ClumpLibrary",
+    "Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_R_TOL", "DEFAULT_S_TOL", "ClumpLibrary",
     "RosinRammler", "TabulatedPSD", "fractions", "ShapeDistribution", "Specimen", "make_specimen", "PRESETS",
     "synthetic", "dem", "InputError", "ComputeError", "__version__",
 ]

@@ -19,7 +19,8 @@ from . import _core
 from .image import Grain
 from .shape import _outline_of, params as _rparams
 
-__all__ = ["Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_MAX_DEV"]
+__all__ = ["Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_MAX_DEV", "DEFAULT_R_TOL",
+           "DEFAULT_S_TOL"]
 
 # Default accuracy: AR = 0.995. In bench/bench_clump.py's scan it is the lowest target at which
 # every analytic test shape keeps its R within 0.05 and S within 0.02 of the grain's (11-65
@@ -27,6 +28,9 @@ __all__ = ["Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_MAX_DEV
 # the corners read as blunter corners). A grain measured as a disc stays one circle.
 DEFAULT_AR = 0.995
 DEFAULT_MAX_DEV = None
+# Shape guard of make_clump: the issue's tolerances for a clump's own R and S against its grain's.
+DEFAULT_R_TOL = 0.05
+DEFAULT_S_TOL = 0.02
 
 
 def clump_params(ar: float = DEFAULT_AR, max_dev: float | None = None, max_circles: int = 400,
@@ -90,27 +94,70 @@ def union_outline(circles: np.ndarray, px: int = 256) -> np.ndarray:
 
 
 def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MAX_DEV,
-               measure_self: bool = True, roundness=None, **kw) -> Clump:
+               measure_self: bool = True, roundness=None, r_tol: float | None | str = "auto",
+               s_tol: float | None | str = "auto", retries: int = 4, **kw) -> Clump:
     """Clump of a grain (a :class:`Grain` or an (n, 2) outline).
 
     ``ar``: target clump area / grain area; ``max_dev``: also stop when the Hausdorff boundary
     deviation (units of d) is below it (None: AR alone decides). ``measure_self`` measures R and S of the
     clump's own outline (and of the grain) so the shape kept can be compared.
+
+    Shape guard (with ``measure_self``): when the clump's own R differs from the grain's by more
+    than ``r_tol``, or its S by more than ``s_tol``, the clump is made again, first with the
+    remaining area gap halved (AR target 1 - (1 - ar)/2), then on a coverage grid of half the
+    spacing (more and smaller candidate circles), up to ``retries`` attempts; the clump that
+    keeps the shape best is returned (the fewer circles on a tie). None switches a tolerance
+    off; "auto" (the default) means DEFAULT_R_TOL / DEFAULT_S_TOL for targets ar >= 0.99 and off
+    below, where a clump is not expected to keep R (the trade table in bench/RESULTS.md) and the
+    user has asked for fewer circles. ``extra["ar_target"]`` and ``extra["grid"]`` record the
+    settings that were used.
     """
+    if r_tol == "auto":
+        r_tol = DEFAULT_R_TOL if ar >= 0.99 else None
+    if s_tol == "auto":
+        s_tol = DEFAULT_S_TOL if ar >= 0.99 else None
     outline, src, lab = _outline_of(grain)
-    cp = clump_params(ar, max_dev, **kw)
     rp = roundness if roundness is not None else _rparams()
-    d = _core.make_clump(outline, cp, rp)
-    c = Clump(circles=d["circles"], is_corner=d["is_corner"], grain_area=d["grain_area"],
-              clump_area=d["clump_area"], ar=d["ar"], polar=d["polar"], centroid=tuple(d["offset"]),
-              hausdorff=d["hausdorff"], mean_dev=d["mean_dev"], protrusion=d["protrusion"],
-              scale=d["scale"], angle=d["angle"], origin=tuple(d["origin"]), R_grain=d["R"],
-              S_grain=d["S"], source=src, label=lab)
-    if measure_self:
-        # measured on a raster at the grain's own resolution (d pixels per d, at least 64), so
-        # that grain and clump are seen alike: the pixel-based floors of the roundness
-        # parameters then mean the same for both
-        px = int(max(64, round(c.scale)))
-        own = _core.measure(c.outline(px) * px, rp)
-        c.R, c.S = own["R"], own["S"]
+
+    grid = kw.pop("grid", 0.01)
+
+    def one(target, grid):
+        cp = clump_params(target, max_dev, grid=grid, **kw)
+        d = _core.make_clump(outline, cp, rp)
+        c = Clump(circles=d["circles"], is_corner=d["is_corner"], grain_area=d["grain_area"],
+                  clump_area=d["clump_area"], ar=d["ar"], polar=d["polar"], centroid=tuple(d["offset"]),
+                  hausdorff=d["hausdorff"], mean_dev=d["mean_dev"], protrusion=d["protrusion"],
+                  scale=d["scale"], angle=d["angle"], origin=tuple(d["origin"]), R_grain=d["R"],
+                  S_grain=d["S"], source=src, label=lab, extra={"ar_target": target, "grid": grid})
+        if measure_self:
+            # measured on a raster at the grain's own resolution (d pixels per d, at least 64), so
+            # that grain and clump are seen alike: the pixel-based floors of the roundness
+            # parameters then mean the same for both
+            px = int(max(64, round(c.scale)))
+            own = _core.measure(c.outline(px) * px, rp)
+            c.R, c.S = own["R"], own["S"]
+        return c
+
+    def miss(c):
+        """how far the clump's shape is outside the tolerances (0: within them)"""
+        m = 0.0
+        if r_tol is not None and np.isfinite(c.R_grain):
+            m = max(m, (abs(c.R - c.R_grain) if np.isfinite(c.R) else 1.0) - r_tol)
+        if s_tol is not None:
+            m = max(m, abs(c.S - c.S_grain) - s_tol)
+        return max(m, 0.0)
+
+    c = one(ar, grid)
+    if not measure_self or (r_tol is None and s_tol is None):
+        return c
+    ar2 = min(1 - (1 - ar) / 2, 1.0)
+    attempts = [(ar2, grid), (ar, grid / 2), (ar2, grid / 2), (ar, grid / 4)]
+    for target, g in attempts[:retries]:
+        if miss(c) == 0:
+            break
+        if g <= 1e-4:
+            continue  # below the finest grid clump_params accepts
+        c2 = one(target, g)
+        if (miss(c2), c2.n_c) < (miss(c), c.n_c):
+            c = c2
     return c
