@@ -301,8 +301,10 @@ MedialAxis sampled_medial_axis(const Polygon& poly, double spacing, double min_r
     ma.vertices.push_back(q);
     ma.radius.push_back(r);
   }
-  if (ma.vertices.empty())
+  if (ma.vertices.empty()) {
+    if (min_radius > 0) return ma;  // nothing as wide as asked: an empty axis, not an error
     throw ComputeError("Voronoi diagram of the outline has no vertex inside it (" + std::to_string(n) + " vertices)");
+  }
   for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
     const auto f = e->first, g = f->neighbor(e->second);
     const auto a = index.find(&*f), b = index.find(&*g);

@@ -31,7 +31,8 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges = true);
 /// get denser (they lie within about half a sample spacing of it); each clearance is still the
 /// exact distance to the polygon. Some 10x cheaper than medial_axis on pixel outlines. `mic` is
 /// its vertex of largest clearance, within about half a spacing of max_inscribed_circle.
-/// Vertices of clearance below `min_radius` are left out (with their edges).
+/// Vertices of clearance below `min_radius` are left out (with their edges); with min_radius > 0
+/// the result may be empty, otherwise an outline without an interior vertex is a ComputeError.
 MedialAxis sampled_medial_axis(const Polygon& poly, double spacing = 0, double min_radius = 0);
 
 /// Maximum inscribed circle of a validated polygon, exact to rounding (see mic.cpp): a branch
