@@ -172,3 +172,31 @@ def test_sampled_medial_axis_follows_the_exact_one(name):
 def test_medial_axis_method_is_checked():
     with pytest.raises(ValueError, match="method"):
         _core.medial_axis(np.array([[0, 0], [1, 0], [0, 1.0]]), "exact")
+
+
+def test_mic_on_a_scaled_pixel_outline_where_the_segment_diagram_falls_short():
+    """Found by fuzzing: on this pixel outline scaled by 0.0915, CGAL's segment Voronoi diagram
+    (method 'sdg') reports an inscribed circle 2 % too small. The default method must match the
+    independent numpy branch and bound."""
+    shape = synthetic.rounded_polygon(3, 1, 0.8564820455586261, 3.3981729743951794)
+    poly = _core.trace_outline(synthetic.rasterize(shape, 237)).astype(float) * 0.09152182748016659
+    r = _core.max_inscribed_circle(poly).r
+    rb, _ = brute_force_mic(poly)
+    assert r == pytest.approx(rb, rel=1e-9)
+    assert r >= _core.max_inscribed_circle(poly, "sdg").r
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_small_outline_far_from_the_origin(seed):
+    """An outline 1e-4 across placed 1e4 away: orientation and the inscribed circle must come out
+    as for the same outline at the origin (the signed area used to lose its sign to cancellation)."""
+    rng = np.random.default_rng(seed)
+    poly = random_star_polygon(rng, int(rng.integers(6, 60)))
+    poly = (poly - poly.mean(0)) * 2e-6
+    far = poly + rng.uniform(1e4, 7e4, 2)
+    r0 = _core.max_inscribed_circle(poly).r
+    assert _core.max_inscribed_circle(far).r == pytest.approx(r0, rel=1e-6)
+    for p in (far, far[::-1]):                       # either input orientation
+        v = _core.validate_polygon(p) - far[0]          # positive orientation, judged exactly here
+        x, y = v[:, 0], v[:, 1]
+        assert np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) > 0

@@ -83,8 +83,8 @@ void export_geometry(pyb::module_& m) {
         return max_inscribed_circle(p);
       },
       pyb::arg("outline"), pyb::arg("method") = "auto",
-      "Maximum inscribed circle. 'bnb': branch and bound with exact cell solves; 'sdg': read off "
-      "CGAL's segment Voronoi diagram; 'auto': bnb, falling back to sdg when bnb needs many cells.");
+      "Maximum inscribed circle. 'auto' (= 'bnb'): branch and bound with exact cell solves; 'sdg': "
+      "read off CGAL's segment Voronoi diagram (slower; falls short on some scaled pixel outlines).");
   m.def(
       "medial_axis",
       [](const Array& a, const std::string& method, double spacing) {

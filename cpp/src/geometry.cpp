@@ -8,9 +8,13 @@
 namespace clumpcore {
 
 double signed_area(const Polygon& p) {
+  // relative to the first vertex: a small polygon far from the origin would otherwise lose its
+  // area (and its orientation) to cancellation
   const size_t n = p.size();
+  if (n < 3) return 0.0;
+  const Vec2 o = p[0];
   double a = 0.0;
-  for (size_t i = 0, j = n - 1; i < n; j = i++) a += cross(p[j], p[i]);
+  for (size_t i = 0, j = n - 1; i < n; j = i++) a += cross(p[j] - o, p[i] - o);
   return 0.5 * a;
 }
 

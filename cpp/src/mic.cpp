@@ -309,20 +309,27 @@ class Solver {
 }  // namespace
 
 bool max_inscribed_circle_bnb(const Polygon& poly, int budget, Circle& out) {
-  Solver s(poly);
+  // work relative to the centre of the bounding box: a small outline far from the origin keeps
+  // its digits (the shift is exact to rounding for vertices near the centre)
+  Vec2 lo = poly[0], hi = poly[0];
+  for (const Vec2& v : poly) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  const Vec2 o = (lo + hi) / 2;
+  Polygon q(poly.size());
+  for (size_t i = 0; i < poly.size(); ++i) q[i] = poly[i] - o;
+  Solver s(q);
   if (!s.run(budget)) return false;
-  out = s.best();
+  out = {s.best().c + o, s.best().r};
   return true;
 }
 
 Circle max_inscribed_circle(const Polygon& poly) {
-  // Typical grains need 30-100 cells (about 3 us each), long smooth ridges (elongated grains)
-  // up to a few per vertex. Past six per vertex the segment Voronoi diagram (15-30 us per
-  // vertex) is the cheaper way to finish, and just as exact: the worst case costs about twice
-  // the diagram alone.
+  // No cell budget: typical grains need 30-100 cells (about 3 us each), long smooth ridges
+  // (elongated grains) up to a few per vertex, a 1000:1 needle some 2,000. The segment Voronoi
+  // diagram is not a safe fallback: on some scaled pixel outlines it misses the maximum (see
+  // tests/test_medial_axis.py), which this search, checked against an independent one, finds.
   Circle c;
-  const int budget = std::max(500, 6 * static_cast<int>(poly.size()));
-  return max_inscribed_circle_bnb(poly, budget, c) ? c : max_inscribed_circle_sdg(poly);
+  max_inscribed_circle_bnb(poly, 0, c);
+  return c;
 }
 
 }  // namespace clumpcore

@@ -45,8 +45,9 @@ Circle max_inscribed_circle(const Polygon& poly);
 /// cells (budget <= 0: no limit).
 bool max_inscribed_circle_bnb(const Polygon& poly, int budget, Circle& out);
 
-/// The same circle read off the segment Voronoi diagram (medial_axis): slower, kept as an
-/// independent second method for tests and benchmarks.
+/// The same circle read off the segment Voronoi diagram (medial_axis): slower, kept as a second
+/// method for tests and benchmarks. Known defect: on some scaled pixel outlines it misses the
+/// maximum by a few per cent (the diagram's vertex there is lost among degenerate faces).
 Circle max_inscribed_circle_sdg(const Polygon& poly);
 
 /// Distance from q to the polygon boundary using a bucket grid; for many queries on one polygon.
