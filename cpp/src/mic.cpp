@@ -62,8 +62,8 @@ class Solver {
 
   const Circle& best() const { return best_; }
 
-  // False when more than `budget` cells were needed (a long, nearly flat ridge between two
-  // almost parallel pixel staircases keeps hundreds of cells within rounding of the maximum).
+  // False when more than `budget` cells were needed (budget <= 0: no limit). A long, nearly flat
+  // ridge between two almost parallel pixel staircases keeps hundreds of cells near the maximum.
   bool run(int budget) {
     // start from the centroid of the vertices (often a good first guess) and a cover of the
     // bounding box by squares of its shorter side
@@ -81,8 +81,8 @@ class Solver {
     while (!queue_.empty()) {
       Cell cell = queue_.top();
       queue_.pop();
-      if (cell.ub <= best_.r + tol) break;
-      if (++popped_ > budget && budget > 0) return false;  // nothing left can beat the best point
+      if (cell.ub <= best_.r + tol) break;  // nothing left can beat the best point
+      if (++popped_ > budget && budget > 0) return false;
       const double e = cell.h * M_SQRT2;
       // the sites that can be nearest somewhere in the cell; asked only once the ring they lie
       // in is thin, since before that nearly every edge qualifies
