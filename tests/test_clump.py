@@ -139,10 +139,15 @@ SHAPES_200PX = [sy.ellipse(1, 0.6), sy.rounded_rectangle(1, 0.5, 0.25, 0.4), sy.
                 sy.rounded_rectangle(1, 0.3, 0.08, -0.5), sy.rounded_polygon(4, 1, 1.0, 0.7)]
 
 
+def _shape_miss(c, r_tol=0.05, s_tol=0.02):
+    """how far a clump's own R and S are outside the tolerances (what the guard minimises)"""
+    return max(abs(c.R - c.R_grain) - r_tol, abs(c.S - c.S_grain) - s_tol, 0.0)
+
+
 def test_default_clump_keeps_R_and_S():
     """The issue's tolerances at the default setting (the shape guard makes a clump again with a
     higher target or a finer grid when the first one misses): R within 0.05, S within 0.02 for
-    every shape at 240 px. Without the guard some miss (asserted too, so the guard is needed)."""
+    every shape at 240 px, and never a worse shape than without the guard."""
     dR, dS, dR0 = [], [], []
     for shape in SHAPES_200PX:
         for ang in (0.0, 0.7):
@@ -152,7 +157,7 @@ def test_default_clump_keeps_R_and_S():
             dS.append(abs(c.S - c.S_grain))
             c0 = cc.make_clump(g, r_tol=None, s_tol=None)
             dR0.append(abs(c0.R - c0.R_grain))
-            assert c.n_c >= 1 and (c.n_c >= c0.n_c or abs(c.R - c.R_grain) <= abs(c0.R - c0.R_grain))
+            assert _shape_miss(c) <= _shape_miss(c0)
     assert max(dS) <= 0.02
     assert max(dR) <= 0.05, dR
     assert max(dR) <= max(dR0)
@@ -162,8 +167,14 @@ def test_shape_guard_is_only_used_when_needed():
     g = grain(sy.ellipse(1, 0.6), 240)
     c = cc.make_clump(g)
     assert c.extra["ar_target"] == cc.DEFAULT_AR and c.extra["grid"] == 0.01   # no retry needed
-    c = cc.make_clump(g, r_tol=0.0, s_tol=0.0, retries=1)                        # forced to retry once
-    assert c.extra["ar_target"] in (cc.DEFAULT_AR, 1 - (1 - cc.DEFAULT_AR) / 2)
+    # zero tolerances force one retry, at half the area gap; the better of the two is returned
+    c = cc.make_clump(g, r_tol=0.0, s_tol=0.0, retries=1)
+    first = cc.make_clump(g, r_tol=None, s_tol=None)
+    retry = cc.make_clump(g, ar=1 - (1 - cc.DEFAULT_AR) / 2, r_tol=None, s_tol=None)
+    miss = lambda x: _shape_miss(x, 0.0, 0.0)  # noqa: E731
+    best = retry if (miss(retry), retry.n_c) < (miss(first), first.n_c) else first
+    assert c.n_c == best.n_c and np.array_equal(c.circles, best.circles)
+    assert c.extra["ar_target"] == best.extra["ar_target"]
 
 
 def _star(n_pts, spikes, depth):

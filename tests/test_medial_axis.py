@@ -57,7 +57,7 @@ def random_star_polygon(rng, n):
     return np.stack([r * np.cos(ang), r * np.sin(ang)], 1) * 50 + rng.uniform(-20, 20, 2)
 
 
-METHODS = ["auto", "bnb", "sdg"]
+METHODS = ["auto", "sdg"]
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -130,13 +130,11 @@ def _hard_polygons():
 @pytest.mark.parametrize("name", list(_hard_polygons()))
 def test_bnb_and_segment_voronoi_agree(name):
     poly = _hard_polygons()[name]
-    a = _core.max_inscribed_circle(poly, "bnb")
+    a = _core.max_inscribed_circle(poly)
     b = _core.max_inscribed_circle(poly, "sdg")
-    c = _core.max_inscribed_circle(poly)
     assert a.r == pytest.approx(b.r, rel=1e-12)
-    assert c.r == pytest.approx(b.r, rel=1e-12)
     # each reported radius is the clearance of its own reported centre
-    for m in (a, b, c):
+    for m in (a, b):
         assert _inside(poly, np.array([m.x, m.y]))
         assert _seg_dist(poly, np.array([m.x, m.y])) == pytest.approx(m.r, rel=1e-12)
 

@@ -74,13 +74,7 @@ void export_geometry(pyb::module_& m) {
         if (method != "auto" && method != "bnb" && method != "sdg")
           throw InputError("max_inscribed_circle: method must be 'auto', 'bnb' or 'sdg', not '" + method + "'");
         pyb::gil_scoped_release nogil;
-        if (method == "sdg") return max_inscribed_circle_sdg(p);
-        if (method == "bnb") {
-          Circle c;
-          max_inscribed_circle_bnb(p, 0, c);
-          return c;
-        }
-        return max_inscribed_circle(p);
+        return method == "sdg" ? max_inscribed_circle_sdg(p) : max_inscribed_circle(p);
       },
       pyb::arg("outline"), pyb::arg("method") = "auto",
       "Maximum inscribed circle. 'auto' (= 'bnb'): branch and bound with exact cell solves; 'sdg': "

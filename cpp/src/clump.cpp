@@ -42,42 +42,51 @@ const Gauss& gauss() {
   return g;
 }
 
-// uncovered arcs [a, b] (radians, a < b) of circle i
-std::vector<std::pair<double, double>> free_arcs(const std::vector<Circle>& cs, size_t i) {
-  const Circle& ci = cs[i];
-  std::vector<std::pair<double, double>> cov;
-  for (size_t j = 0; j < cs.size(); ++j) {
-    if (j == i) continue;
-    const Circle& cj = cs[j];
-    const double d = (cj.c - ci.c).norm();
-    if (d >= ci.r + cj.r) continue;
-    if (d + ci.r <= cj.r) {
-      // inside j (for identical circles the lower index keeps the boundary)
-      if (d == 0 && ci.r == cj.r && i < j) continue;
-      return {};
-    }
-    if (d + cj.r <= ci.r) continue;  // j inside i
-    const double phi = std::atan2(cj.c.y() - ci.c.y(), cj.c.x() - ci.c.x());
-    const double ca = (ci.r * ci.r + d * d - cj.r * cj.r) / (2 * ci.r * d);
-    const double al = std::acos(std::clamp(ca, -1.0, 1.0));
-    double a = phi - al, b = phi + al;
-    a = std::fmod(a + 4 * M_PI, 2 * M_PI);
-    b = a + 2 * al;
-    if (b > 2 * M_PI) {
-      cov.emplace_back(a, 2 * M_PI);
-      cov.emplace_back(0, b - 2 * M_PI);
-    } else {
-      cov.emplace_back(a, b);
-    }
+using Arcs = std::vector<std::pair<double, double>>;
+
+// Adds to `cov` the arc of circle ci that circle cj covers (d: distance of their centres, which
+// overlap: d < ri + rj); returns true when cj buries ci whole. Of two identical circles the one
+// with `ci_first` keeps its boundary.
+bool cover_arc(const Circle& ci, const Circle& cj, double d, bool ci_first, Arcs& cov) {
+  if (d + ci.r <= cj.r) return !(d == 0 && ci.r == cj.r && ci_first);
+  if (d + cj.r <= ci.r) return false;  // cj inside ci
+  const double phi = std::atan2(cj.c.y() - ci.c.y(), cj.c.x() - ci.c.x());
+  const double ca = (ci.r * ci.r + d * d - cj.r * cj.r) / (2 * ci.r * d);
+  const double al = std::acos(std::clamp(ca, -1.0, 1.0));
+  const double a = std::fmod(phi - al + 4 * M_PI, 2 * M_PI), b = a + 2 * al;
+  if (b > 2 * M_PI) {
+    cov.emplace_back(a, 2 * M_PI);
+    cov.emplace_back(0, b - 2 * M_PI);
+  } else {
+    cov.emplace_back(a, b);
   }
+  return false;
+}
+
+// Calls f(a, b) for each gap [a, b] of [0, 2π] that the arcs in `cov` (sorted here) leave.
+template <class F>
+void for_gaps(Arcs& cov, F&& f) {
   std::sort(cov.begin(), cov.end());
-  std::vector<std::pair<double, double>> out;
   double t = 0;
   for (const auto& [a, b] : cov) {
-    if (a > t) out.emplace_back(t, a);
+    if (a > t) f(t, a);
     t = std::max(t, b);
   }
-  if (t < 2 * M_PI) out.emplace_back(t, 2 * M_PI);
+  if (t < 2 * M_PI) f(t, 2 * M_PI);
+}
+
+// uncovered arcs [a, b] (radians, a < b) of circle i
+Arcs free_arcs(const std::vector<Circle>& cs, size_t i) {
+  const Circle& ci = cs[i];
+  Arcs cov;
+  for (size_t j = 0; j < cs.size(); ++j) {
+    if (j == i) continue;
+    const double d = (cs[j].c - ci.c).norm();
+    if (d >= ci.r + cs[j].r) continue;
+    if (cover_arc(ci, cs[j], d, i < j, cov)) return {};
+  }
+  Arcs out;
+  for_gaps(cov, [&](double a, double b) { out.emplace_back(a, b); });
   return out;
 }
 
@@ -203,45 +212,22 @@ class UnionArea {
   }
 
  private:
-  // record the arc of circle i that circle j covers (the rules of free_arcs)
   void cover(size_t i, size_t j, double d) {
-    const Circle &ci = cs_[i], &cj = cs_[j];
-    if (d + ci.r <= cj.r) {
-      if (!(d == 0 && ci.r == cj.r && i < j)) buried_[i] = 1;
-      return;
-    }
-    if (d + cj.r <= ci.r) return;
-    const double phi = std::atan2(cj.c.y() - ci.c.y(), cj.c.x() - ci.c.x());
-    const double ca = (ci.r * ci.r + d * d - cj.r * cj.r) / (2 * ci.r * d);
-    const double al = std::acos(std::clamp(ca, -1.0, 1.0));
-    const double a = std::fmod(phi - al + 4 * M_PI, 2 * M_PI), b = a + 2 * al;
-    if (b > 2 * M_PI) {
-      cover_[i].emplace_back(a, 2 * M_PI);
-      cover_[i].emplace_back(0, b - 2 * M_PI);
-    } else {
-      cover_[i].emplace_back(a, b);
-    }
+    if (cover_arc(cs_[i], cs_[j], d, i < j, cover_[i])) buried_[i] = 1;
   }
 
   double term(size_t i) {
     if (buried_[i]) return 0;
-    auto& cov = cover_[i];
-    std::sort(cov.begin(), cov.end());
     const double cx = cs_[i].c.x(), cy = cs_[i].c.y(), r = cs_[i].r;
-    double a2 = 0, t = 0;
-    auto arc = [&](double a, double b) {
+    double a2 = 0;
+    for_gaps(cover_[i], [&](double a, double b) {
       a2 += r * r * (b - a) + r * (cx * (std::sin(b) - std::sin(a)) - cy * (std::cos(b) - std::cos(a)));
-    };
-    for (const auto& [a, b] : cov) {
-      if (a > t) arc(t, a);
-      t = std::max(t, b);
-    }
-    if (t < 2 * M_PI) arc(t, 2 * M_PI);
+    });
     return 0.5 * a2;
   }
 
   std::vector<Circle> cs_;
-  std::vector<std::vector<std::pair<double, double>>> cover_;
+  std::vector<Arcs> cover_;
   std::vector<char> buried_;
   std::vector<double> term_;
   std::vector<size_t> touched_;
@@ -310,16 +296,10 @@ class Coverage {
     return fp;
   }
 
+  /// Samples of the footprint not yet covered.
   int gain(const Footprint& fp) const {
     int n = 0;
     for (const auto& [w, m] : fp) n += popcount64(m & ~covered_[w]);
-    return n;
-  }
-
-  /// Samples inside the circle not yet covered.
-  int gain(const Circle& c) const {
-    int n = 0;
-    spans(c, [&](size_t w, uint64_t mask) { n += popcount64(inside_[w] & ~covered_[w] & mask); });
     return n;
   }
 

@@ -67,6 +67,21 @@ double BoundaryDistance::operator()(const Vec2& q, double upper) const {
   const double oy = std::max({lo_.y() - q.y(), q.y() - (lo_.y() + ny_ * h_), 0.0});
   const double outside = std::hypot(ox, oy);
   double best = upper;
+  // the edges filed in cell (x, y), unless its box is already farther than the best edge
+  auto scan = [&](int x, int y) {
+    const size_t c = static_cast<size_t>(y) * nx_ + x;
+    if (start_[c] == start_[c + 1]) return;
+    const double bx = lo_.x() + x * h_, by = lo_.y() + y * h_;
+    const double dx = std::max({bx - q.x(), q.x() - bx - h_, 0.0});
+    const double dy = std::max({by - q.y(), q.y() - by - h_, 0.0});
+    if (dx * dx + dy * dy > best * best) return;
+    double b2 = best * best;
+    for (int k = start_[c]; k < start_[c + 1]; ++k) {
+      const int e = items_[k];
+      b2 = std::min(b2, dist2_point_segment(q, p_[e], p_[e + 1 == n ? 0 : e + 1]));
+    }
+    best = std::sqrt(b2);
+  };
   const int rmax = std::max(nx_, ny_);
   for (int ring = 0; ring <= rmax; ++ring) {
     if ((ring - 1) * h_ + outside > best) break;
@@ -74,26 +89,7 @@ double BoundaryDistance::operator()(const Vec2& q, double upper) const {
       if (y < 0 || y >= ny_) continue;
       const bool edge_row = (y == cy - ring || y == cy + ring);
       for (int x = cx - ring; x <= cx + ring; x += (edge_row ? 1 : 2 * ring)) {
-        if (x >= 0 && x < nx_) {
-          const size_t c = static_cast<size_t>(y) * nx_ + x;
-          if (start_[c] == start_[c + 1]) goto next;
-          {
-            // skip a cell whose box is already farther than the best edge
-            const double bx = lo_.x() + x * h_, by = lo_.y() + y * h_;
-            const double dx = std::max({bx - q.x(), q.x() - bx - h_, 0.0});
-            const double dy = std::max({by - q.y(), q.y() - by - h_, 0.0});
-            if (dx * dx + dy * dy > best * best) goto next;
-          }
-          {
-            double b2 = best * best;
-            for (int k = start_[c]; k < start_[c + 1]; ++k) {
-              const int e = items_[k];
-              b2 = std::min(b2, dist2_point_segment(q, p_[e], p_[e + 1 == n ? 0 : e + 1]));
-            }
-            best = std::sqrt(b2);
-          }
-        }
-      next:
+        if (x >= 0 && x < nx_) scan(x, y);
         if (ring == 0) break;
       }
     }
@@ -231,10 +227,6 @@ MedialAxis medial_axis(const Polygon& poly, bool with_edges) {
   if (ma.vertices.empty())
     throw ComputeError("segment Voronoi diagram has no vertex inside the outline (" +
                        std::to_string(poly.size()) + " vertices)");
-  const auto it = std::max_element(ma.radius.begin(), ma.radius.end());
-  const size_t k = static_cast<size_t>(it - ma.radius.begin());
-  ma.mic = {ma.vertices[k], *it};
-
   if (with_edges) {
     for (auto e = sdg.finite_edges_begin(); e != sdg.finite_edges_end(); ++e) {
       const SDG::Face_handle f = e->first, g = f->neighbor(e->second);
@@ -295,8 +287,7 @@ MedialAxis sampled_medial_axis(const Polygon& poly, double spacing, double min_r
     const double R = std::hypot(v0.x() - q.x(), v0.y() - q.y());
     if (!(R >= min_radius) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !inside(q)) continue;
     const double r = dist(q, R * (1 + 1e-12));
-    if (r < min_radius) continue;
-    if (!(r > eps)) continue;
+    if (!(r > eps) || r < min_radius) continue;
     index[&*f] = static_cast<int>(ma.vertices.size());
     ma.vertices.push_back(q);
     ma.radius.push_back(r);

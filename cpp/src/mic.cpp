@@ -52,8 +52,7 @@ class Solver {
       e.b = p[(i + 1) % n];
       e.n = perp(e.b - e.a).normalized();
       e.c = e.n.dot(e.a);
-      const Vec2 u = p[i] - p[(i + n - 1) % n], v = p[(i + 1) % n] - p[i];
-      reflex_[i] = u.x() * v.y() - u.y() * v.x() < 0;  // right turn on a positive polygon
+      reflex_[i] = cross(p[i] - p[(i + n - 1) % n], p[(i + 1) % n] - p[i]) < 0;  // right turn
     }
     lo_ = hi_ = p[0];
     for (const Vec2& v : p) lo_ = lo_.cwiseMin(v), hi_ = hi_.cwiseMax(v);
@@ -62,9 +61,7 @@ class Solver {
 
   const Circle& best() const { return best_; }
 
-  // False when more than `budget` cells were needed (budget <= 0: no limit). A long, nearly flat
-  // ridge between two almost parallel pixel staircases keeps hundreds of cells near the maximum.
-  bool run(int budget) {
+  void run() {
     // start from the centroid of the vertices (often a good first guess) and a cover of the
     // bounding box by squares of its shorter side
     Vec2 g = Vec2::Zero();
@@ -82,7 +79,6 @@ class Solver {
       Cell cell = queue_.top();
       queue_.pop();
       if (cell.ub <= best_.r + tol) break;  // nothing left can beat the best point
-      if (++popped_ > budget && budget > 0) return false;
       const double e = cell.h * M_SQRT2;
       // the sites that can be nearest somewhere in the cell; asked only once the ring they lie
       // in is thin, since before that nearly every edge qualifies
@@ -124,7 +120,6 @@ class Solver {
         for (int dx = -1; dx <= 1; dx += 2) push(cell.c + Vec2(dx, dy) * h, h, cell.list);
     }
     if (!(best_.r > 0)) throw ComputeError("no interior point found for the inscribed circle");
-    return true;
   }
 
  private:
@@ -303,33 +298,23 @@ class Solver {
   std::vector<int> order_;
   const std::vector<int>* near_ = nullptr;
   const Cell* cell_ = nullptr;
-  int popped_ = 0;
 };
 
 }  // namespace
 
-bool max_inscribed_circle_bnb(const Polygon& poly, int budget, Circle& out) {
-  // work relative to the centre of the bounding box: a small outline far from the origin keeps
-  // its digits (the shift is exact to rounding for vertices near the centre)
+Circle max_inscribed_circle(const Polygon& poly) {
+  // Work relative to the centre of the bounding box: a small outline far from the origin keeps
+  // its digits (the shift is exact to rounding for vertices near the centre). Typical grains
+  // need 30-100 cells (about 3 us each), long smooth ridges (elongated grains) up to a few per
+  // vertex, a 1000:1 needle some 2,000.
   Vec2 lo = poly[0], hi = poly[0];
   for (const Vec2& v : poly) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
   const Vec2 o = (lo + hi) / 2;
   Polygon q(poly.size());
   for (size_t i = 0; i < poly.size(); ++i) q[i] = poly[i] - o;
   Solver s(q);
-  if (!s.run(budget)) return false;
-  out = {s.best().c + o, s.best().r};
-  return true;
-}
-
-Circle max_inscribed_circle(const Polygon& poly) {
-  // No cell budget: typical grains need 30-100 cells (about 3 us each), long smooth ridges
-  // (elongated grains) up to a few per vertex, a 1000:1 needle some 2,000. The segment Voronoi
-  // diagram is not a safe fallback: on some scaled pixel outlines it misses the maximum (see
-  // tests/test_medial_axis.py), which this search, checked against an independent one, finds.
-  Circle c;
-  max_inscribed_circle_bnb(poly, 0, c);
-  return c;
+  s.run();
+  return {s.best().c + o, s.best().r};
 }
 
 }  // namespace clumpcore

@@ -103,10 +103,10 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
     clump's own outline (and of the grain) so the shape kept can be compared.
 
     Shape guard (with ``measure_self``): when the clump's own R differs from the grain's by more
-    than ``r_tol``, or its S by more than ``s_tol``, the clump is made again, first with the
-    remaining area gap halved (AR target 1 - (1 - ar)/2), then on a coverage grid of half the
-    spacing (more and smaller candidate circles), up to ``retries`` attempts; the clump that
-    keeps the shape best is returned (the fewer circles on a tie). None switches a tolerance
+    than ``r_tol``, or its S by more than ``s_tol``, the clump is made again, up to ``retries``
+    times, with in turn: the remaining area gap halved (AR target 1 - (1 - ar)/2), a coverage
+    grid of half the spacing (more and smaller candidate circles), both, a quarter of the
+    spacing. The clump that keeps the shape best is returned (the fewer circles on a tie). None switches a tolerance
     off; "auto" (the default) means DEFAULT_R_TOL / DEFAULT_S_TOL for targets ar >= 0.99 and off
     below, where a clump is not expected to keep R (the trade table in bench/RESULTS.md) and the
     user has asked for fewer circles. ``extra["ar_target"]`` and ``extra["grid"]`` record the
@@ -150,7 +150,7 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
     c = one(ar, grid)
     if not measure_self or (r_tol is None and s_tol is None):
         return c
-    ar2 = min(1 - (1 - ar) / 2, 1.0)
+    ar2 = 1 - (1 - ar) / 2
     attempts = [(ar2, grid), (ar, grid / 2), (ar2, grid / 2), (ar, grid / 4)]
     for target, g in attempts[:retries]:
         if miss(c) == 0:

@@ -41,10 +41,6 @@ MedialAxis sampled_medial_axis(const Polygon& poly, double spacing = 0, double m
 /// there. The reported radius is the true clearance of the reported centre.
 Circle max_inscribed_circle(const Polygon& poly);
 
-/// The branch and bound alone; false (and `out` untouched) when it needed more than `budget`
-/// cells (budget <= 0: no limit).
-bool max_inscribed_circle_bnb(const Polygon& poly, int budget, Circle& out);
-
 /// The same circle read off the segment Voronoi diagram (medial_axis): slower, kept as a second
 /// method for tests and benchmarks. Known defect: on some scaled pixel outlines it misses the
 /// maximum by a few per cent (the diagram's vertex there is lost among degenerate faces).
