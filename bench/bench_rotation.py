@@ -1,12 +1,13 @@
 """Accuracy check: how much R and S of real grains change when the image is rotated.
 
-    .venv/bin/python bench/bench_rotation.py [--data ../shared/data/grains] [--grains 10]
+    .venv/bin/python bench/bench_rotation.py [--data ../shared/data/grains] [--min-d 200]
 
-o1.png is rotated as an image (as in tests/test_shape.py); grains of barton_creek_mask.png are
-filled from their outlines into a padded canvas and that raster is rotated (bilinear, threshold at
-half). Each is measured at 7 angles with the default parameters and, for comparison, with R
-averaged over 4 discretisation phases. Prints JSON: per grain the R and S values and their spread
-(max - min; a grain whose R is undefined at some angle counts as failing)."""
+o1.png is rotated as an image (as in tests/test_shape.py). Each barton_creek_mask.png grain
+with an equal-area diameter of at least --min-d pixels is redrawn from its traced outline into
+a padded canvas: the pixels whose centres lie inside it, which are the grain's own pixels. That
+raster is then rotated (bilinear, threshold at half). Each grain is measured at 7 angles with
+both corner methods. Prints JSON: per grain the R and S values and their spread (max - min; a
+grain whose R is undefined at some angle counts as failing), and a summary over the grains."""
 import argparse
 import json
 import os
@@ -17,12 +18,15 @@ import numpy as np
 import clumpcore as cc
 
 ANGLES = (0, 17, 45, 90, 133, 200, 301)
+METHODS = ("curvature", "chords")
 
 
-def rotate_all(img, centre):
+def rotate_all(img):
     import cv2
 
     h, w = img.shape
+    ys, xs = np.nonzero(img)
+    centre = (float(xs.mean()), float(ys.mean()))
     out = []
     for a in ANGLES:
         rot = cv2.warpAffine(img, cv2.getRotationMatrix2D(centre, a, 1.0), (w, h), flags=cv2.INTER_LINEAR)
@@ -34,19 +38,18 @@ def from_image(path):
     import cv2
 
     img = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
-    fg = cv2.copyMakeBorder((img < 128).astype(np.uint8) * 255, 200, 200, 200, 200, cv2.BORDER_CONSTANT, value=0)
-    ys, xs = np.nonzero(fg)
-    return rotate_all(fg, (float(xs.mean()), float(ys.mean())))
+    return rotate_all(cv2.copyMakeBorder((img < 128).astype(np.uint8) * 255, 200, 200, 200, 200,
+                                         cv2.BORDER_CONSTANT, value=0))
 
 
-def from_outline(o):
-    import cv2
+def from_outline(o, pad=60):
+    from matplotlib.path import Path
 
-    ext = np.linalg.norm(o.max(0) - o.min(0)) + 40
-    lo = (o.min(0) + o.max(0)) / 2 - ext / 2
-    img = np.zeros((int(ext), int(ext)), np.uint8)
-    cv2.fillPoly(img, [np.round(o - lo).astype(np.int32)], 255)
-    return rotate_all(img, tuple(map(float, (o - lo).mean(0))))
+    lo = np.floor(o.min(0)) - pad
+    w, h = (np.ceil(o.max(0)) + pad - lo).astype(int) + 1
+    ys, xs = np.mgrid[0:h, 0:w]
+    inside = Path(o).contains_points(np.c_[xs.ravel() + lo[0], ys.ravel() + lo[1]])
+    return rotate_all(inside.reshape(h, w).astype(np.uint8) * 255)
 
 
 def spread(v):
@@ -57,26 +60,33 @@ def spread(v):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "grains"))
-    ap.add_argument("--grains", type=int, default=10)
+    ap.add_argument("--min-d", type=float, default=200.0, help="smallest equal-area diameter, px")
     a = ap.parse_args()
     sets = {"o1.png": from_image(os.path.join(a.data, "o1.png"))}
-    gs = sorted(cc.read_grains(os.path.join(a.data, "barton_creek_mask.png"), min_area=2000).grains,
-                key=lambda g: -g.area_px)
-    step = max(1, len(gs[:4 * a.grains]) // a.grains)
-    for g in gs[:4 * a.grains:step][:a.grains]:
-        sets[f"barton_creek label {g.label}"] = from_outline(np.asarray(g.outline))
-    res = {"angles": ANGLES, "grains": {}}
+    for g in cc.read_grains(os.path.join(a.data, "barton_creek_mask.png"), min_area=2000).grains:
+        if 2 * np.sqrt(g.area_px / np.pi) >= a.min_d:
+            sets[f"barton_creek label {g.label}"] = from_outline(np.asarray(g.outline, float))
+    res = {"angles": ANGLES, "min_d_px": a.min_d, "grains": {}}
     for name, s in sets.items():
-        ms = [cc.measure(g) for g in s]
-        r4 = [cc.measure(g, phases=4).R for g in s]
-        res["grains"][name] = {"d_px": ms[0].d, "R": [m.R for m in ms], "S": [m.S for m in ms],
-                               "R_spread": spread([m.R for m in ms]), "S_spread": spread([m.S for m in ms]),
-                               "R_spread_phases4": spread(r4)}
-    real = [v for k, v in res["grains"].items() if k != "o1.png"]
-    for key in ("R_spread", "S_spread", "R_spread_phases4"):
-        v = np.array([x[key] for x in real])
-        res[key + "_real"] = {"median": float(np.median(v)), "max": float(np.max(v)),
-                              "fraction_within_target": float(np.mean(v <= (0.02 if key == "S_spread" else 0.05)))}
+        row = {}
+        for meth in METHODS:
+            ms = [cc.measure(g, corner_method=meth) for g in s]
+            row["d_px"] = ms[0].d
+            row[meth] = {"R": [m.R for m in ms], "R_spread": spread([m.R for m in ms])}
+            row["S"], row["S_spread"] = [m.S for m in ms], spread([m.S for m in ms])
+            row["S_ellipse_spread"] = spread([m.S_ellipse for m in ms])
+        res["grains"][name] = row
+    rows = list(res["grains"].values())
+    summary = {}
+    for meth in METHODS:
+        v = np.array([r[meth]["R_spread"] for r in rows])
+        summary[f"R_spread_{meth}"] = {"median": float(np.median(v)), "max": float(np.max(v)),
+                                       "within_0.05": int(np.sum(v <= 0.05)), "of": len(v)}
+    for key in ("S_spread", "S_ellipse_spread"):
+        v = np.array([r[key] for r in rows])
+        summary[key] = {"median": float(np.median(v)), "max": float(np.max(v)),
+                        "within_0.02": int(np.sum(v <= 0.02)), "of": len(v)}
+    res["summary"] = summary
     print(json.dumps(res, indent=1))
 
 

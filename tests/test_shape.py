@@ -21,9 +21,9 @@ def rotated(shape, ang):
                             shape.R, shape.S, shape.r_ins, shape.area)
 
 
-def measure_raster(shape, dpx, ang=0.0, offset=(0.0, 0.0)):
+def measure_raster(shape, dpx, ang=0.0, offset=(0.0, 0.0), **kw):
     img = sy.rasterize(rotated(shape, ang), dpx, offset=offset)
-    return cc.measure(cc.grains_from_mask(img > 0).grains[0])
+    return cc.measure(cc.grains_from_mask(img > 0).grains[0], **kw)
 
 
 @pytest.mark.parametrize("dpx", [50, 100, 200, 500, 1000])
@@ -61,25 +61,61 @@ def corner_radius_px(shape, dpx):
     return shape.R * shape.r_ins * dpx / (2 * math.sqrt(shape.area / math.pi))
 
 
-# known miss, kept visible: the rounded pentagon at 1.1 rad measures 0.437 (exact 0.375)
-KNOWN_60PX_MISS = {("rounded 5-gon", 1.1)}
-
-
 @pytest.mark.parametrize("shape", [s for s in ROUNDED if corner_radius_px(s, 60) >= 4],
                          ids=lambda s: f"{s.name}-R{s.R:.2f}")
 @pytest.mark.parametrize("ang", [0.0, 0.37, 1.1])
-def test_rounded_polygons_R_at_60px(shape, ang, request):
-    if (shape.name, ang) in KNOWN_60PX_MISS:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="error 0.062 > 0.06 at 60 px"))
+def test_rounded_polygons_R_at_60px(shape, ang):
     m = measure_raster(shape, 60, ang, offset=(0.3 * ang, 0.1))
     assert m.R == pytest.approx(shape.R, abs=0.06)
 
 
 def test_R_converges_with_resolution():
-    shp = sy.rounded_polygon(8, 1.0, 0.1)   # sharp corners: R = 0.091
-    err = [np.mean([abs(measure_raster(shp, d, a).R - shp.R) for a in (0.0, 0.4)]) for d in (300, 1000)]
+    # Zheng & Hryciw's chord method converges on sharp corners (R = 0.091) as resolution grows
+    shp = sy.rounded_polygon(8, 1.0, 0.1)
+    err = [np.mean([abs(measure_raster(shp, d, a, corner_method="chords").R - shp.R) for a in (0.0, 0.4)])
+           for d in (300, 1000)]
     assert err[0] > err[1]
     assert err[1] < 0.02
+
+
+def test_curvature_method_bias_on_sharp_corners_is_bounded():
+    # known limit of the default method, kept visible: corners that turn 45 degrees over an arc
+    # shorter than the curvature window are fitted slightly too wide (measured +0.029..+0.039 at
+    # 300 and 1000 px); the bound catches any drift beyond that
+    shp = sy.rounded_polygon(8, 1.0, 0.1)
+    for d in (300, 1000):
+        for a in (0.0, 0.4):
+            assert abs(measure_raster(shp, d, a).R - shp.R) < 0.045
+
+
+def test_both_corner_methods_agree_on_exact_outlines():
+    for shp in (sy.rounded_polygon(5, 1.0, 0.4), sy.rounded_rectangle(1.0, 0.5, 0.25), sy.rounded_polygon(3, 1.0, 0.6)):
+        o = shp.outline(3000) * 120
+        a, b = cc.measure(o), cc.measure(o, corner_method="chords")
+        assert a.R == pytest.approx(shp.R, abs=0.01) and b.R == pytest.approx(shp.R, abs=0.01)
+        assert np.all((a.corner_weights >= 0) & (a.corner_weights <= 1)) and np.all(b.corner_weights == 1)
+
+
+def test_hard_corner_acceptance_gives_unit_weights():
+    img = sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.5), 0.3), 240)
+    g = cc.grains_from_mask(img > 0).grains[0]
+    hard = cc.measure(g, corner_softness=0)
+    assert np.all(hard.corner_weights == 1)
+    r = hard.corners[:, 2] / hard.r_ins
+    assert hard.R == pytest.approx(r.mean(), rel=1e-12)       # Wadell's plain mean
+    soft = cc.measure(g)
+    assert soft.R == pytest.approx(np.average(soft.corners[:, 2], weights=soft.corner_weights) / soft.r_ins,
+                                   rel=1e-12)
+
+
+@pytest.mark.parametrize("bad,msg", [(dict(corner_method="wadell"), "corner_method"),
+                                     (dict(corner_method=3), "corner_method"),
+                                     (dict(corner_softness=-1), "corner_softness"),
+                                     (dict(corner_level=1.0), "corner_level"),
+                                     (dict(curvature_window=0), "curvature_window")])
+def test_bad_corner_parameters_are_named(bad, msg):
+    with pytest.raises(ValueError, match=msg):
+        cc.measure(sy.disc().outline(200) * 50, **bad)
 
 
 # (an ellipse is left out: its curvature changes continuously, so where its "corners" end is
@@ -174,23 +210,69 @@ def test_fuzz_random_star_polygons_measure(seed):
     assert 0 < m.S <= 1 and (math.isnan(m.R) or 0 < m.R <= 1 + 1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="open defect: R of o1.png spreads 0.089 over rotations (target 0.05)")
-def test_rotating_a_real_grain_image(grains_dir):
+ANGLES = (0, 17, 45, 90, 133, 200, 301)
+
+
+def _rotations(img):
+    """The grain image rotated about the grain's centroid (bilinear, threshold at half)."""
+    import cv2
+
+    h, w = img.shape
+    ys, xs = np.nonzero(img)
+    centre = (float(xs.mean()), float(ys.mean()))
+    out = []
+    for ang in ANGLES:
+        rot = cv2.warpAffine(img, cv2.getRotationMatrix2D(centre, ang, 1.0), (w, h), flags=cv2.INTER_LINEAR)
+        out.append(cc.measure(cc.grains_from_mask(rot > 127).grains[0]))
+    return out
+
+
+def _o1_rotations(grains_dir):
     import cv2
 
     img = cv2.imread(str(grains_dir / "o1.png"), cv2.IMREAD_GRAYSCALE)
     fg = (img < 128).astype(np.uint8) * 255
-    pad = cv2.copyMakeBorder(fg, 200, 200, 200, 200, cv2.BORDER_CONSTANT, value=0)
-    h, w = pad.shape
-    ys, xs = np.nonzero(pad)
-    centre = (float(xs.mean()), float(ys.mean()))      # rotate about the grain itself
-    Rs, Ss = [], []
-    for ang in (0, 17, 45, 90, 133, 200, 301):
-        M = cv2.getRotationMatrix2D(centre, ang, 1.0)
-        rot = cv2.warpAffine(pad, M, (w, h), flags=cv2.INTER_LINEAR)
-        m = cc.measure(cc.grains_from_mask(rot > 127).grains[0])
-        Rs.append(m.R), Ss.append(m.S)
-    assert np.ptp(Rs) <= 0.05 and np.ptp(Ss) <= 0.02
+    return _rotations(cv2.copyMakeBorder(fg, 200, 200, 200, 200, cv2.BORDER_CONSTANT, value=0))
+
+
+def test_rotating_a_real_grain_image_changes_R_little(grains_dir):
+    Rs = [m.R for m in _o1_rotations(grains_dir)]
+    assert np.ptp(Rs) <= 0.05
+
+
+@pytest.mark.xfail(strict=True, reason="open defect: S of o1.png spreads 0.029 over rotations (target 0.02): "
+                                       "two minimum-area rectangles within 0.5 % in area")
+def test_rotating_a_real_grain_image_changes_S_little(grains_dir):
+    Ss = [m.S for m in _o1_rotations(grains_dir)]
+    assert np.ptp(Ss) <= 0.02
+
+
+def _mask_of_outline(o, pad=60):
+    """Pixels whose centres lie inside a traced outline: the grain's own pixels again."""
+    from matplotlib.path import Path
+
+    lo = np.floor(o.min(0)) - pad
+    w, h = (np.ceil(o.max(0)) + pad - lo).astype(int) + 1
+    ys, xs = np.mgrid[0:h, 0:w]
+    inside = Path(o).contains_points(np.c_[xs.ravel() + lo[0], ys.ravel() + lo[1]])
+    return inside.reshape(h, w).astype(np.uint8) * 255
+
+
+# measured with the default parameters: 9 of the 10 grains >= 200 px (o1.png and barton_creek's
+# nine) spread <= 0.047; label 215 spreads 0.085 (a gentle corner near the inscribed circle's
+# curvature and a 2-px-radius corner that merges with its neighbour at one angle)
+ROTATION_KNOWN_MISS = {215}
+
+
+def test_rotating_real_grains_changes_R_little(grains_dir):
+    gs = [g for g in cc.read_grains(grains_dir / "barton_creek_mask.png", min_area=2000).grains
+          if 2 * math.sqrt(g.area_px / math.pi) >= 200]
+    assert len(gs) >= 5
+    spread = {g.label: np.ptp([m.R for m in _rotations(_mask_of_outline(np.asarray(g.outline, float)))])
+              for g in gs}
+    misses = {k for k, v in spread.items() if not v <= 0.05}
+    assert misses <= ROTATION_KNOWN_MISS, spread
+    assert np.median(list(spread.values())) <= 0.045, spread
 
 
 def test_real_grains_all_measure(grains_dir):
@@ -208,7 +290,7 @@ def test_phase_averaging_keeps_exact_answers():
     shp = sy.rounded_polygon(4, 1.0, 0.5)
     img = sy.rasterize(shp, 240)
     g = cc.grains_from_mask(img > 0).grains[0]
-    one, four = cc.measure(g), cc.measure(g, phases=4)
+    one, four = cc.measure(g, corner_method="chords"), cc.measure(g, corner_method="chords", phases=4)
     assert four.R == pytest.approx(shp.R, abs=0.03)
     assert abs(four.R - one.R) < 0.02
     with pytest.raises(ValueError, match="phases"):

@@ -28,13 +28,17 @@ pyb::dict to_dict(const Measurement& m) {
   pyb::array_t<int> span({static_cast<pyb::ssize_t>(m.corners.size()), pyb::ssize_t(2)});
   auto w = corners.mutable_unchecked<2>();
   auto ws = span.mutable_unchecked<2>();
+  Array weights(static_cast<pyb::ssize_t>(m.corners.size()));
+  auto ww = weights.mutable_unchecked<1>();
   for (size_t i = 0; i < m.corners.size(); ++i) {
     const Corner& c = m.corners[i];
     w(i, 0) = c.circle.c.x(), w(i, 1) = c.circle.c.y(), w(i, 2) = c.circle.r;
     ws(i, 0) = c.first, ws(i, 1) = c.last;
+    ww(i) = c.weight;
   }
   d["corners"] = corners;
   d["corner_span"] = span;
+  d["corner_weights"] = weights;
   d["smoothed"] = to_array(m.smoothed);
   d["key_points"] = pyb::array_t<int>(static_cast<pyb::ssize_t>(m.key_points.size()), m.key_points.data());
   d["scale"] = m.scale;
@@ -58,6 +62,12 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("flat_factor", &RoundnessParams::flat_factor)
       .def_readwrite("min_corner_points", &RoundnessParams::min_corner_points)
       .def_readwrite("phases", &RoundnessParams::phases)
+      .def_readwrite("corner_method", &RoundnessParams::corner_method)
+      .def_readwrite("curvature_window", &RoundnessParams::curvature_window)
+      .def_readwrite("curvature_window_px", &RoundnessParams::curvature_window_px)
+      .def_readwrite("corner_split", &RoundnessParams::corner_split)
+      .def_readwrite("corner_level", &RoundnessParams::corner_level)
+      .def_readwrite("corner_softness", &RoundnessParams::corner_softness)
       .def("check", &RoundnessParams::check);
   m.def(
       "measure",
@@ -91,6 +101,8 @@ void export_shape(pyb::module_& m) {
       },
       pyb::arg("outlines"), pyb::arg("params") = RoundnessParams{}, pyb::arg("threads") = 0,
       "Measure many outlines on `threads` threads (0: all). Failed items are error strings.");
+  m.def("curvature_closed", [](const Array& a, int half) { return curvature_closed(to_polygon(a), half); },
+        pyb::arg("points"), pyb::arg("half"));
   m.def("loess_closed", [](const Array& a, double span, int min_points) { return to_array(loess_closed(to_polygon(a), span, min_points)); }, pyb::arg("points"), pyb::arg("span"), pyb::arg("min_points") = 0);
   m.def("discretise_closed", [](const Array& a, double tol) { return discretise_closed(to_polygon(a), tol); });
   m.def("fit_circle", [](const Array& a) { return to_tuple(fit_circle(to_polygon(a))); });

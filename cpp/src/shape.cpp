@@ -29,10 +29,42 @@ void RoundnessParams::check() const {
   if (!(max_dev_px >= 0) || !std::isfinite(max_dev_px)) bad("max_dev_px", max_dev_px, "must be >= 0");
   if (phases < 1 || phases > 64) bad("phases", phases, "must be in [1, 64]");
   if (min_corner_points < 3) bad("min_corner_points", min_corner_points, "must be >= 3");
+  if (corner_method != "curvature" && corner_method != "chords")
+    throw InputError("roundness parameter corner_method = '" + corner_method +
+                     "' is invalid: must be 'curvature' or 'chords'");
+  if (!(curvature_window > 0) || !std::isfinite(curvature_window))
+    bad("curvature_window", curvature_window, "must be > 0");
+  if (!(curvature_window_px >= 0) || !std::isfinite(curvature_window_px))
+    bad("curvature_window_px", curvature_window_px, "must be >= 0");
+  if (!(corner_split >= 0 && corner_split <= 1)) bad("corner_split", corner_split, "must be in [0, 1]");
+  if (!(corner_level >= 0 && corner_level < 1)) bad("corner_level", corner_level, "must be in [0, 1)");
+  if (!(corner_softness >= 0) || !std::isfinite(corner_softness))
+    bad("corner_softness", corner_softness, "must be >= 0");
 }
 
 int Measurement::RL() const { return static_cast<int>(std::lround(100.0 * R)); }
 int Measurement::SL() const { return static_cast<int>(std::lround(100.0 * S)); }
+
+namespace {
+
+// Rows of the equivalent kernels of a tricube-weighted local quadratic fit over 2·half + 1
+// equally spaced points: row 0 gives the value at the centre, row 1 the first derivative and
+// row 2 half the second derivative.
+Eigen::Matrix3Xd local_quadratic_kernels(int half) {
+  const int q = 2 * half + 1;
+  Eigen::Matrix3d xtwx = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3Xd xw(3, q);
+  for (int t = -half; t <= half; ++t) {
+    const double u = std::abs(t) / (half + 1.0);
+    const double w = std::pow(1 - u * u * u, 3);
+    const Eigen::Vector3d x(1.0, t, double(t) * t);
+    xtwx += w * x * x.transpose();
+    xw.col(t + half) = w * x;
+  }
+  return xtwx.inverse() * xw;
+}
+
+}  // namespace
 
 Polygon loess_closed(const Polygon& pts, double span, int min_points) {
   const int n = static_cast<int>(pts.size());
@@ -41,23 +73,30 @@ Polygon loess_closed(const Polygon& pts, double span, int min_points) {
   if (q % 2 == 0) ++q;
   if (q < 5) return pts;  // a quadratic needs more than 3 points to smooth anything
   const int m = (q - 1) / 2;
-  // equivalent kernel of a tricube-weighted local quadratic fit on equally spaced points
-  Eigen::Matrix3d xtwx = Eigen::Matrix3d::Zero();
-  std::vector<double> w(q);
-  for (int t = -m; t <= m; ++t) {
-    const double u = std::abs(t) / (m + 1.0);
-    w[t + m] = std::pow(1 - u * u * u, 3);
-    const Eigen::Vector3d x(1.0, t, double(t) * t);
-    xtwx += w[t + m] * x * x.transpose();
-  }
-  const Eigen::Vector3d row = xtwx.inverse().row(0).transpose();
-  std::vector<double> kern(q);
-  for (int t = -m; t <= m; ++t) kern[t + m] = w[t + m] * row.dot(Eigen::Vector3d(1.0, t, double(t) * t));
+  const Eigen::Matrix3Xd k = local_quadratic_kernels(m);
   Polygon out(n, Vec2::Zero());
   for (int i = 0; i < n; ++i) {
     Vec2 s = Vec2::Zero();
-    for (int t = -m; t <= m; ++t) s += kern[t + m] * pts[((i + t) % n + n) % n];
+    for (int t = -m; t <= m; ++t) s += k(0, t + m) * pts[((i + t) % n + n) % n];
     out[i] = s;
+  }
+  return out;
+}
+
+std::vector<double> curvature_closed(const Polygon& pts, int half) {
+  const int n = static_cast<int>(pts.size());
+  half = std::max(2, std::min(half, (n - 1) / 2));
+  const Eigen::Matrix3Xd k = local_quadratic_kernels(half);
+  std::vector<double> out(n);
+  for (int i = 0; i < n; ++i) {
+    Vec2 d1 = Vec2::Zero(), d2 = Vec2::Zero();
+    for (int t = -half; t <= half; ++t) {
+      const Vec2& p = pts[((i + t) % n + n) % n];
+      d1 += k(1, t + half) * p;
+      d2 += 2 * k(2, t + half) * p;
+    }
+    const double sp = d1.norm();
+    out[i] = sp > 0 ? cross(d1, d2) / (sp * sp * sp) : 0.0;
   }
   return out;
 }
@@ -315,6 +354,195 @@ class CornerFinder {
   int min_points_;
 };
 
+
+// Corners as peaks of the curvature k = r_ins·κ measured over a coarse window (pixel noise and
+// surface roughness are averaged out, so which corners exist does not hinge on single pixels),
+// with circles fitted on the finely smoothed outline (so their radii keep the detail).
+class CurvatureCorners {
+ public:
+  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, int half, double tol)
+      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(tol), n_(static_cast<int>(s.size())) {
+    k_ = curvature_closed(s, half);
+    for (double& v : k_) v *= r_ins;
+  }
+
+  std::vector<Corner> find() const {
+    std::vector<Corner> out;
+    // an outline that one circle fits within tolerance is a disc: a single corner, R = 1
+    {
+      const Circle c = fit_circle(s_);
+      double worst = 0;
+      for (const Vec2& q : s_) worst = std::max(worst, std::abs((q - c.c).norm() - c.r));
+      if (std::isfinite(c.r) && c.r <= (1 + prm_.fit_tolerance) * r_ins_ &&
+          worst <= prm_.fit_tolerance * c.r + tol_) {
+        Corner d;
+        d.circle = {c.c, std::min(c.r, r_ins_)};
+        d.first = 0;
+        d.last = n_ - 1;
+        return {d};
+      }
+    }
+    if (*std::min_element(k_.begin(), k_.end()) > 1.0) return out;  // no flatter point to start at
+    int off = 0;  // start at a point that is not a corner part, so no run wraps
+    while (k_[off] > 1.0) ++off;
+    for (int i = 0; i < n_;) {
+      if (!(at(i + off) > 1.0)) { ++i; continue; }
+      int j = i;
+      while (j < n_ && at(j + off) > 1.0) ++j;
+      split(i + off, j + off, out);
+      i = j;
+    }
+    return out;
+  }
+
+ private:
+  double at(int i) const { return k_[((i % n_) + n_) % n_]; }
+
+  // a run [a, b) (unrolled indices): split at its deepest interior dip, relative to the lower of
+  // the peaks either side, while that dip is below corner_split
+  void split(int a, int b, std::vector<Corner>& out) const {
+    const int m = prm_.min_corner_points;
+    if (b - a > 2) {
+      // peak of [a, j) and of (j, b) for every j, by prefix and suffix maxima
+      std::vector<double> left(b - a), right(b - a);
+      for (int j = 0; j < b - a; ++j) left[j] = std::max(j ? left[j - 1] : -INFINITY, at(a + j));
+      for (int j = b - a - 1; j >= 0; --j) right[j] = std::max(j + 1 < b - a ? right[j + 1] : -INFINITY, at(a + j));
+      int best = -1;
+      double best_ratio = prm_.corner_split;
+      for (int j = 1; j + 1 < b - a; ++j) {
+        const double v = at(a + j);
+        if (v > at(a + j - 1) || v > at(a + j + 1)) continue;
+        const double ratio = v / std::min(left[j - 1], right[j + 1]);
+        if (ratio < best_ratio) best_ratio = ratio, best = j;
+      }
+      if (best > 0) {
+        split(a, a + best, out);
+        split(a + best, b, out);
+        return;
+      }
+    }
+    int p = a;
+    for (int i = a; i < b; ++i)
+      if (at(i) > at(p)) p = i;
+    const double peak = at(p);
+    const double w = prm_.corner_softness > 0 ? smoothstep((peak - 1.0) / prm_.corner_softness) : 1.0;
+    if (!(w > 0)) return;
+    // the fitted points: those of the run where the curvature is above corner_level of its
+    // peak (and above the inscribed circle's)
+    const double level = std::max(1.0, prm_.corner_level * peak);
+    int lo = a, hi = b;
+    while (lo < hi && at(lo) < level) ++lo;
+    while (hi > lo && at(hi - 1) < level) --hi;
+    if (hi - lo < m) {  // too few points: the smallest window around the peak
+      lo = p - m / 2;
+      hi = lo + m;
+    }
+    Corner c;
+    if (fit(lo, hi, w, c)) out.push_back(c);
+  }
+
+  static double smoothstep(double x) {
+    x = std::min(1.0, std::max(0.0, x));
+    return x * x * (3 - 2 * x);
+  }
+
+  // fit a circle to the outline points [lo, hi); while some point lies off the circle by more
+  // than the fit tolerance, peel the end point farther from it and refit (a sharp corner's
+  // coarse peak is wider than its arc). The radius is capped by r_ins and by the clearance of
+  // the centre (over inside_factor): a circle that would poke out shrinks, it does not vanish.
+  bool fit(int lo, int hi, double w, Corner& out) const {
+    auto pt = [&](int i) -> const Vec2& { return s_[((i % n_) + n_) % n_]; };
+    auto fit_range = [&](int a, int b) {
+      Polygon pts;
+      pts.reserve(b - a);
+      for (int i = a; i < b; ++i) pts.push_back(pt(i));
+      return fit_circle(pts);
+    };
+    Circle c = fit_range(lo, hi);
+    while (hi - lo > prm_.min_corner_points && std::isfinite(c.r)) {
+      const double band = prm_.fit_tolerance * c.r + tol_;
+      double worst = 0;
+      for (int i = lo; i < hi; ++i) worst = std::max(worst, std::abs((pt(i) - c.c).norm() - c.r));
+      if (worst <= band) break;
+      const double ea = std::abs((pt(lo) - c.c).norm() - c.r), eb = std::abs((pt(hi - 1) - c.c).norm() - c.r);
+      (ea > eb) ? ++lo : --hi;
+      c = fit_range(lo, hi);
+    }
+    const int first = lo, last_end = hi;
+    if (!std::isfinite(c.r) || !inside_(c.c)) return false;
+    // the fitted arc must turn the way the outline does (centre on the inner side)
+    const int mid = (lo + hi) / 2;
+    const Vec2& pm = s_[((mid % n_) + n_) % n_];
+    const Vec2 tan = s_[(((mid + 1) % n_) + n_) % n_] - s_[(((mid - 1) % n_) + n_) % n_];
+    if (cross(tan, c.c - pm) <= 0) return false;
+    const double r = std::min({c.r, r_ins_, (dist_(c.c) + tol_) / prm_.inside_factor});
+    if (!(r > 0)) return false;
+    out.circle = {c.c, r};
+    out.first = ((first % n_) + n_) % n_;
+    out.last = (((last_end - 1) % n_) + n_) % n_;
+    out.weight = w;
+    return true;
+  }
+
+  const Polygon& s_;
+  InsideTest inside_;
+  BoundaryDistance dist_;
+  double r_ins_;
+  const RoundnessParams& prm_;
+  double tol_;
+  int n_;
+  std::vector<double> k_;
+};
+
+// Zheng & Hryciw's corners: discretisation into chords, runs of convex vertices, fits accepted
+// or split or trimmed; R averaged over `phases` discretisation start points
+std::vector<Corner> chord_corners(const Polygon& s, double r_ins, const RoundnessParams& prm, int window,
+                                  double tol, double scale, double& R, std::vector<int>& keys) {
+  // Douglas–Peucker depends on where it starts; averaging R over `phases` evenly spaced start
+  // points removes most of that arbitrariness (the corners shown are those of the phase whose
+  // R is nearest the mean)
+  struct Phase {
+    std::vector<int> keys;
+    std::vector<Corner> corners;
+    double R = NAN;
+  };
+  std::vector<Phase> ph(prm.phases);
+  const int n_s = static_cast<int>(s.size());
+  double sum_R = 0;
+  int n_R = 0;
+  for (int k = 0; k < prm.phases; ++k) {
+    const int off = static_cast<int>(static_cast<long>(k) * n_s / prm.phases);
+    Polygon sk(s.size());
+    for (int i = 0; i < n_s; ++i) sk[i] = s[(i + off) % n_s];
+    Phase& P = ph[k];
+    P.keys = discretise_closed(sk, tol);
+    P.corners = CornerFinder(sk, P.keys, r_ins, prm, window / 2, prm.pixel_tolerance * scale).find();
+    if (P.corners.empty())  // corners sharper than the smoothing window: fit them anyway
+      P.corners = CornerFinder(sk, P.keys, r_ins, prm, 0, prm.pixel_tolerance * scale).find();
+    double sum = 0;
+    for (Corner& c : P.corners) {
+      sum += c.circle.r;
+      c.first = (c.first + off) % n_s;  // back to indices of s
+      c.last = (c.last + off) % n_s;
+    }
+    for (int& i : P.keys) i = (i + off) % n_s;
+    std::sort(P.keys.begin(), P.keys.end());
+    if (!P.corners.empty()) {
+      P.R = sum / P.corners.size() / r_ins;
+      sum_R += P.R;
+      ++n_R;
+    }
+  }
+  R = n_R ? sum_R / n_R : NAN;
+  size_t pick = 0;
+  for (size_t k = 1; k < ph.size(); ++k)
+    if (std::isfinite(ph[k].R) && (!std::isfinite(ph[pick].R) ||
+                                   std::abs(ph[k].R - R) < std::abs(ph[pick].R - R)))
+      pick = k;
+  keys = std::move(ph[pick].keys);
+  return std::move(ph[pick].corners);
+}
+
 }  // namespace
 
 Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAxis* axis) {
@@ -366,49 +594,17 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   const int window = std::max(static_cast<int>(std::lround(prm.loess_span * n)), min_win);
   const double r_ins = m.mic.r * m.scale;
   const double tol = std::max(prm.max_dev, prm.max_dev_px * m.scale);
-  // Douglas–Peucker depends on where it starts; averaging R over `phases` evenly spaced start
-  // points removes most of that arbitrariness (the corners shown are those of the phase whose
-  // R is nearest the mean)
-  struct Phase {
-    std::vector<int> keys;
-    std::vector<Corner> corners;
-    double R = NAN;
-  };
-  std::vector<Phase> ph(prm.phases);
-  const int n_s = static_cast<int>(s.size());
-  double sum_R = 0;
-  int n_R = 0;
-  for (int k = 0; k < prm.phases; ++k) {
-    const int off = static_cast<int>(static_cast<long>(k) * n_s / prm.phases);
-    Polygon sk(s.size());
-    for (int i = 0; i < n_s; ++i) sk[i] = s[(i + off) % n_s];
-    Phase& P = ph[k];
-    P.keys = discretise_closed(sk, tol);
-    P.corners = CornerFinder(sk, P.keys, r_ins, prm, window / 2, prm.pixel_tolerance * m.scale).find();
-    if (P.corners.empty())  // corners sharper than the smoothing window: fit them anyway
-      P.corners = CornerFinder(sk, P.keys, r_ins, prm, 0, prm.pixel_tolerance * m.scale).find();
-    double sum = 0;
-    for (Corner& c : P.corners) {
-      sum += c.circle.r;
-      c.first = (c.first + off) % n_s;  // back to indices of s
-      c.last = (c.last + off) % n_s;
-    }
-    for (int& i : P.keys) i = (i + off) % n_s;
-    std::sort(P.keys.begin(), P.keys.end());
-    if (!P.corners.empty()) {
-      P.R = sum / P.corners.size() / r_ins;
-      sum_R += P.R;
-      ++n_R;
-    }
+  std::vector<Corner> corners;
+  if (prm.corner_method == "curvature") {
+    const int half = std::max(static_cast<int>(std::lround(0.5 * prm.curvature_window / prm.spacing)),
+                              static_cast<int>(std::lround(0.5 * prm.curvature_window_px * m.scale / prm.spacing)));
+    corners = CurvatureCorners(s, r_ins, prm, half, prm.pixel_tolerance * m.scale).find();
+    double sw = 0, swr = 0;
+    for (const Corner& c : corners) sw += c.weight, swr += c.weight * c.circle.r;
+    m.R = sw > 0 ? swr / sw / r_ins : NAN;
+  } else {
+    corners = chord_corners(s, r_ins, prm, window, tol, m.scale, m.R, m.key_points);
   }
-  m.R = n_R ? sum_R / n_R : NAN;
-  size_t pick = 0;
-  for (size_t k = 1; k < ph.size(); ++k)
-    if (std::isfinite(ph[k].R) && (!std::isfinite(ph[pick].R) ||
-                                   std::abs(ph[k].R - m.R) < std::abs(ph[pick].R - m.R)))
-      pick = k;
-  std::vector<Corner> corners = std::move(ph[pick].corners);
-  m.key_points = std::move(ph[pick].keys);
   std::sort(corners.begin(), corners.end(),
             [](const Corner& a, const Corner& b) { return a.first < b.first; });
   for (Corner& c : corners) {

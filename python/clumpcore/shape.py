@@ -27,7 +27,8 @@ RoundnessParams = _core.RoundnessParams
 
 _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_dev", "max_dev_px",
                 "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
-                "min_corner_points", "phases")
+                "min_corner_points", "phases", "corner_method", "curvature_window",
+                "curvature_window_px", "corner_split", "corner_level", "corner_softness")
 
 
 def params(**kw) -> RoundnessParams:
@@ -40,6 +41,8 @@ def params(**kw) -> RoundnessParams:
             if float(v) != int(v):
                 raise ValueError(f"roundness parameter {k} must be an integer, got {v!r}")
             v = int(v)
+        if k == "corner_method" and not isinstance(v, str):
+            raise ValueError(f"roundness parameter corner_method must be 'curvature' or 'chords', got {v!r}")
         try:
             setattr(p, k, v)
         except TypeError:
@@ -75,6 +78,7 @@ class Measurement:
     mic: tuple                   # (x, y, r) maximum inscribed circle
     mec: tuple                   # (x, y, r) minimum enclosing circle
     corners: np.ndarray = field(repr=False)      # (k, 3) corner circles x, y, r
+    corner_weights: np.ndarray = field(repr=False)  # (k,) weight of each in the mean radius
     smoothed: np.ndarray = field(repr=False)     # smoothed outline
     key_points: np.ndarray = field(repr=False)   # discretisation vertices (indices)
     source: str = ""
@@ -112,7 +116,7 @@ def _from_dict(d: dict, source: str = "", label: int = 0) -> Measurement:
         length=length, width=width, box_angle=ang, box_center=(cx, cy), S=d["S"], S_area=d["S_area"],
         S_diameter=d["S_diameter"], S_circle_ratio=d["S_circle_ratio"],
         S_perimeter=d["S_perimeter"], S_ellipse=d["S_ellipse"], R=d["R"], r_ins=d["mic"][2],
-        mic=tuple(d["mic"]), mec=tuple(d["mec"]), corners=d["corners"], smoothed=d["smoothed"],
+        mic=tuple(d["mic"]), mec=tuple(d["mec"]), corners=d["corners"], corner_weights=d["corner_weights"], smoothed=d["smoothed"],
         key_points=d["key_points"], source=source, label=label)
 
 

@@ -26,6 +26,19 @@ struct RoundnessParams {
   double flat_factor = 1.5;     // chords flatter than flat_factor·r_ins are not corner parts
   int min_corner_points = 5;    // fewest outline points a corner circle is fitted to
   int phases = 1;               // discretisation start points R is averaged over
+  // How corners are found. "curvature" (default): corners are the peaks of the outline's
+  // curvature, measured over a coarse window, that are sharper than the inscribed circle; each
+  // circle is fitted on the smoothed outline where the curvature is above `corner_level` of its
+  // peak. "chords": Zheng & Hryciw's discretisation into chords and runs of convex vertices
+  // (max_dev, flat_factor, fit_tolerance, min_corner_points and phases apply to it only).
+  std::string corner_method = "curvature";
+  double curvature_window = 50.0;    // full width of the curvature window, standard units
+  double curvature_window_px = 36.0; // ... but at least this many input pixels
+  double corner_split = 0.6;    // a dip below this fraction of both neighbouring peaks splits
+  double corner_level = 0.5;    // fitted points: curvature >= this fraction of the peak
+  // a corner whose peak curvature is k/r_ins counts with weight smoothstep((k - 1) / softness)
+  // in the mean radius (0: every corner sharper than the inscribed circle counts fully)
+  double corner_softness = 1.0;
   void check() const;
 };
 
@@ -33,6 +46,7 @@ struct Corner {
   Circle circle;      // in the input's coordinates
   int first = 0;      // index range [first, last] (cyclic) of the smoothed outline it fits
   int last = 0;
+  double weight = 1;  // its weight in the mean corner radius
 };
 
 struct Measurement {
@@ -78,6 +92,9 @@ BatchResult measure_batch(const std::vector<Polygon>& outlines, const RoundnessP
 // building blocks, exposed for tests
 /// Periodic LOESS (local quadratic, tricube weights) on equally spaced closed-curve samples.
 Polygon loess_closed(const Polygon& pts, double span, int min_points = 0);
+/// Signed curvature (> 0 convex for a counter-clockwise curve) of equally spaced closed-curve
+/// samples, from a tricube-weighted local quadratic fit over 2·half + 1 points.
+std::vector<double> curvature_closed(const Polygon& pts, int half);
 /// Closed-curve Douglas–Peucker: indices of the key vertices, tolerance tol.
 std::vector<int> discretise_closed(const Polygon& pts, double tol);
 /// Least-squares circle: algebraic (Kåsa) start refined by Gauss–Newton on geometric distance.
