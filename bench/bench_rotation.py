@@ -42,16 +42,6 @@ def from_image(path):
                                          cv2.BORDER_CONSTANT, value=0))
 
 
-def from_outline(o, pad=60):
-    from matplotlib.path import Path
-
-    lo = np.floor(o.min(0)) - pad
-    w, h = (np.ceil(o.max(0)) + pad - lo).astype(int) + 1
-    ys, xs = np.mgrid[0:h, 0:w]
-    inside = Path(o).contains_points(np.c_[xs.ravel() + lo[0], ys.ravel() + lo[1]])
-    return rotate_all(inside.reshape(h, w).astype(np.uint8) * 255)
-
-
 def spread(v):
     v = np.asarray(v, float)
     return float(np.ptp(v)) if np.all(np.isfinite(v)) else float("inf")
@@ -65,7 +55,7 @@ def main():
     sets = {"o1.png": from_image(os.path.join(a.data, "o1.png"))}
     for g in cc.read_grains(os.path.join(a.data, "barton_creek_mask.png"), min_area=2000).grains:
         if 2 * np.sqrt(g.area_px / np.pi) >= a.min_d:
-            sets[f"barton_creek label {g.label}"] = from_outline(np.asarray(g.outline, float))
+            sets[f"barton_creek label {g.label}"] = rotate_all(cc.mask_of_outline(g.outline))
     res = {"angles": ANGLES, "min_d_px": a.min_d, "grains": {}}
     for name, s in sets.items():
         row = {}

@@ -115,3 +115,15 @@ def test_real_data_counts(grains_dir):
     assert len(gs) + len(gs.skipped) == 379
     one = cc.read_grains(grains_dir / "o1.png")
     assert len(one) == 1
+
+
+def test_mask_of_outline_gives_back_the_traced_pixels():
+    from clumpcore import synthetic as sy
+
+    img = sy.rasterize(sy.rounded_polygon(5, 1.0, 0.3), 120, offset=(0.3, 0.1)) > 0
+    g = cc.grains_from_mask(img).grains[0]
+    back = cc.mask_of_outline(g.outline, pad=7) > 0
+    assert back.sum() == img.sum()
+    # same shape up to a translation: align the bounding boxes
+    crop = lambda a: a[np.ix_(a.any(1), a.any(0))]
+    assert np.array_equal(crop(back), crop(img))

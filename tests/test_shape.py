@@ -247,17 +247,6 @@ def test_rotating_a_real_grain_image_changes_S_little(grains_dir):
     assert np.ptp(Ss) <= 0.02
 
 
-def _mask_of_outline(o, pad=60):
-    """Pixels whose centres lie inside a traced outline: the grain's own pixels again."""
-    from matplotlib.path import Path
-
-    lo = np.floor(o.min(0)) - pad
-    w, h = (np.ceil(o.max(0)) + pad - lo).astype(int) + 1
-    ys, xs = np.mgrid[0:h, 0:w]
-    inside = Path(o).contains_points(np.c_[xs.ravel() + lo[0], ys.ravel() + lo[1]])
-    return inside.reshape(h, w).astype(np.uint8) * 255
-
-
 # measured with the default parameters: 9 of the 10 grains >= 200 px (o1.png and barton_creek's
 # nine) spread <= 0.047; label 215 spreads 0.085 (a gentle corner near the inscribed circle's
 # curvature and a 2-px-radius corner that merges with its neighbour at one angle)
@@ -268,7 +257,7 @@ def test_rotating_real_grains_changes_R_little(grains_dir):
     gs = [g for g in cc.read_grains(grains_dir / "barton_creek_mask.png", min_area=2000).grains
           if 2 * math.sqrt(g.area_px / math.pi) >= 200]
     assert len(gs) >= 5
-    spread = {g.label: np.ptp([m.R for m in _rotations(_mask_of_outline(np.asarray(g.outline, float)))])
+    spread = {g.label: np.ptp([m.R for m in _rotations(cc.mask_of_outline(g.outline))])
               for g in gs}
     misses = {k for k, v in spread.items() if not v <= 0.05}
     assert misses <= ROTATION_KNOWN_MISS, spread

@@ -354,7 +354,6 @@ class CornerFinder {
   int min_points_;
 };
 
-
 // Corners as peaks of the curvature k = r_ins·κ measured over a coarse window (pixel noise and
 // surface roughness are averaged out, so which corners exist does not hinge on single pixels),
 // with circles fitted on the finely smoothed outline (so their radii keep the detail).
@@ -369,18 +368,14 @@ class CurvatureCorners {
   std::vector<Corner> find() const {
     std::vector<Corner> out;
     // an outline that one circle fits within tolerance is a disc: a single corner, R = 1
-    {
-      const Circle c = fit_circle(s_);
-      double worst = 0;
-      for (const Vec2& q : s_) worst = std::max(worst, std::abs((q - c.c).norm() - c.r));
-      if (std::isfinite(c.r) && c.r <= (1 + prm_.fit_tolerance) * r_ins_ &&
-          worst <= prm_.fit_tolerance * c.r + tol_) {
-        Corner d;
-        d.circle = {c.c, std::min(c.r, r_ins_)};
-        d.first = 0;
-        d.last = n_ - 1;
-        return {d};
-      }
+    const Circle disc = fit_circle(s_);
+    if (std::isfinite(disc.r) && disc.r <= (1 + prm_.fit_tolerance) * r_ins_ &&
+        worst_residual(disc, 0, n_) <= prm_.fit_tolerance * disc.r + tol_) {
+      Corner d;
+      d.circle = {disc.c, std::min(disc.r, r_ins_)};
+      d.first = 0;
+      d.last = n_ - 1;
+      return {d};
     }
     if (*std::min_element(k_.begin(), k_.end()) > 1.0) return out;  // no flatter point to start at
     int off = 0;  // start at a point that is not a corner part, so no run wraps
@@ -397,6 +392,12 @@ class CurvatureCorners {
 
  private:
   double at(int i) const { return k_[((i % n_) + n_) % n_]; }
+  const Vec2& pt(int i) const { return s_[((i % n_) + n_) % n_]; }
+  double worst_residual(const Circle& c, int lo, int hi) const {
+    double worst = 0;
+    for (int i = lo; i < hi; ++i) worst = std::max(worst, std::abs((pt(i) - c.c).norm() - c.r));
+    return worst;
+  }
 
   // a run [a, b) (unrolled indices): split at its deepest interior dip, relative to the lower of
   // the peaks either side, while that dip is below corner_split
@@ -451,7 +452,6 @@ class CurvatureCorners {
   // coarse peak is wider than its arc). The radius is capped by r_ins and by the clearance of
   // the centre (over inside_factor): a circle that would poke out shrinks, it does not vanish.
   bool fit(int lo, int hi, double w, Corner& out) const {
-    auto pt = [&](int i) -> const Vec2& { return s_[((i % n_) + n_) % n_]; };
     auto fit_range = [&](int a, int b) {
       Polygon pts;
       pts.reserve(b - a);
@@ -459,27 +459,21 @@ class CurvatureCorners {
       return fit_circle(pts);
     };
     Circle c = fit_range(lo, hi);
-    while (hi - lo > prm_.min_corner_points && std::isfinite(c.r)) {
-      const double band = prm_.fit_tolerance * c.r + tol_;
-      double worst = 0;
-      for (int i = lo; i < hi; ++i) worst = std::max(worst, std::abs((pt(i) - c.c).norm() - c.r));
-      if (worst <= band) break;
+    while (hi - lo > prm_.min_corner_points && std::isfinite(c.r) &&
+           worst_residual(c, lo, hi) > prm_.fit_tolerance * c.r + tol_) {
       const double ea = std::abs((pt(lo) - c.c).norm() - c.r), eb = std::abs((pt(hi - 1) - c.c).norm() - c.r);
       (ea > eb) ? ++lo : --hi;
       c = fit_range(lo, hi);
     }
-    const int first = lo, last_end = hi;
     if (!std::isfinite(c.r) || !inside_(c.c)) return false;
     // the fitted arc must turn the way the outline does (centre on the inner side)
     const int mid = (lo + hi) / 2;
-    const Vec2& pm = s_[((mid % n_) + n_) % n_];
-    const Vec2 tan = s_[(((mid + 1) % n_) + n_) % n_] - s_[(((mid - 1) % n_) + n_) % n_];
-    if (cross(tan, c.c - pm) <= 0) return false;
+    if (cross(pt(mid + 1) - pt(mid - 1), c.c - pt(mid)) <= 0) return false;
     const double r = std::min({c.r, r_ins_, (dist_(c.c) + tol_) / prm_.inside_factor});
     if (!(r > 0)) return false;
     out.circle = {c.c, r};
-    out.first = ((first % n_) + n_) % n_;
-    out.last = (((last_end - 1) % n_) + n_) % n_;
+    out.first = ((lo % n_) + n_) % n_;
+    out.last = (((hi - 1) % n_) + n_) % n_;
     out.weight = w;
     return true;
   }

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Grain", "GrainSet", "read_grains", "grains_from_mask", "IMAGE_SUFFIXES"]
+__all__ = ["Grain", "GrainSet", "read_grains", "grains_from_mask", "mask_of_outline", "IMAGE_SUFFIXES"]
 
 IMAGE_SUFFIXES = {".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg"}
 
@@ -143,6 +143,19 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
         poly = _core.trace_outline(crop, tolerance) + np.array([x0, y0], float)
         out.grains.append(Grain(poly, source, k, (x0, y0, bw, bh), float(area)))
     return out
+
+
+def mask_of_outline(outline, pad: int = 60) -> np.ndarray:
+    """uint8 image (255 = grain) of the pixels whose centres lie inside a traced outline, on a
+    canvas padded by ``pad`` pixels: for an outline traced from a mask, the grain's own pixels."""
+    from matplotlib.path import Path as _Path
+
+    o = np.asarray(outline, float)
+    lo = np.floor(o.min(0)) - pad
+    w, h = (np.ceil(o.max(0)) + pad - lo).astype(int) + 1
+    ys, xs = np.mgrid[0:h, 0:w]
+    inside = _Path(o).contains_points(np.c_[xs.ravel() + lo[0], ys.ravel() + lo[1]])
+    return inside.reshape(h, w).astype(np.uint8) * 255
 
 
 def _read_image(path: str, kind: str, min_area: float, tolerance: float) -> GrainSet:
