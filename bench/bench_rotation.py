@@ -7,7 +7,8 @@ with an equal-area diameter of at least --min-d pixels is redrawn from its trace
 a padded canvas: the pixels whose centres lie inside it, which are the grain's own pixels. That
 raster is then rotated (bilinear, threshold at half). Each grain is measured at 7 angles with
 both corner methods. Prints JSON: per grain the R and S values and their spread (max - min; a
-grain whose R is undefined at some angle counts as failing), and a summary over the grains."""
+grain whose R is undefined at some angle counts as failing), the spread of S_box (the minimum-area
+rectangle alone, without averaging near ties) for comparison, and a summary over the grains."""
 import argparse
 import json
 import os
@@ -24,6 +25,9 @@ METHODS = ("curvature", "chords")
 def rotate_all(img):
     import cv2
 
+    # pad to the diagonal so that no rotation pushes the grain over the border
+    pad = int(np.ceil(np.hypot(*img.shape) - min(img.shape))) // 2 + 2
+    img = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
     h, w = img.shape
     ys, xs = np.nonzero(img)
     centre = (float(xs.mean()), float(ys.mean()))
@@ -64,6 +68,7 @@ def main():
             row["d_px"] = ms[0].d
             row[meth] = {"R": [m.R for m in ms], "R_spread": spread([m.R for m in ms])}
             row["S"], row["S_spread"] = [m.S for m in ms], spread([m.S for m in ms])
+            row["S_box_spread"] = spread([m.S_box for m in ms])
             row["S_ellipse_spread"] = spread([m.S_ellipse for m in ms])
         res["grains"][name] = row
     rows = list(res["grains"].values())
@@ -72,7 +77,7 @@ def main():
         v = np.array([r[meth]["R_spread"] for r in rows])
         summary[f"R_spread_{meth}"] = {"median": float(np.median(v)), "max": float(np.max(v)),
                                        "within_0.05": int(np.sum(v <= 0.05)), "of": len(v)}
-    for key in ("S_spread", "S_ellipse_spread"):
+    for key in ("S_spread", "S_box_spread", "S_ellipse_spread"):
         v = np.array([r[key] for r in rows])
         summary[key] = {"median": float(np.median(v)), "max": float(np.max(v)),
                         "within_0.02": int(np.sum(v <= 0.02)), "of": len(v)}

@@ -68,7 +68,9 @@ def test_geojson_polygons_and_provenance(tmp_path):
     p.write_text(json.dumps(doc))
     gs = cc.read_grains(p)
     assert len(gs) == 1 and gs[0].source == str(p) and gs[0].label == 0
-    assert cc.measure(gs[0]).S == pytest.approx(0.5)
+    m = cc.measure(gs[0])
+    assert m.S_box == pytest.approx(0.5, rel=1e-12)
+    assert m.S == pytest.approx(0.5, abs=0.003)   # corner smoothing and the tie average (test_shape)
     assert len(gs.skipped) == 2
 
 

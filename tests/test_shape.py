@@ -34,12 +34,15 @@ def test_circle_is_round_and_spherical(dpx):
     assert m.d == pytest.approx(dpx, rel=0.01)
 
 
-@pytest.mark.parametrize("ratio", [0.3, 0.5, 0.7, 0.9])
-@pytest.mark.parametrize("ang", [0.0, 0.6])
-def test_ellipse_sphericity_is_axis_ratio(ratio, ang):
-    m = measure_raster(sy.ellipse(1.0, ratio), 240, ang)
-    assert m.S == pytest.approx(ratio, abs=0.01)
-    assert m.S_ellipse == pytest.approx(ratio, abs=0.01)
+# twelve rotations: near-round ellipses are where Krumbein-Sloss is ill-conditioned (at b/a = 0.9
+# the box area changes by 0.14 % over 15 degrees, less than the pixel noise of a 240-px hull);
+# there the minimum-area rectangle of the pixel outline alone (S_box) is off by up to 0.016
+@pytest.mark.parametrize("ratio", [0.3, 0.5, 0.7, 0.8, 0.9])
+def test_ellipse_sphericity_is_axis_ratio(ratio):
+    for ang in np.linspace(0, np.pi, 12, endpoint=False):
+        m = measure_raster(sy.ellipse(1.0, ratio), 240, ang)
+        assert m.S == pytest.approx(ratio, abs=0.01), ang
+        assert m.S_ellipse == pytest.approx(ratio, abs=0.01), ang
 
 
 ROUNDED = [
@@ -112,7 +115,9 @@ def test_hard_corner_acceptance_gives_unit_weights():
                                      (dict(corner_method=3), "corner_method"),
                                      (dict(corner_softness=-1), "corner_softness"),
                                      (dict(corner_level=1.0), "corner_level"),
-                                     (dict(curvature_window=0), "curvature_window")])
+                                     (dict(curvature_window=0), "curvature_window"),
+                                     (dict(sphericity_tie_px=-0.1), "sphericity_tie_px"),
+                                     (dict(sphericity_tie_px=float("nan")), "sphericity_tie_px")])
 def test_bad_corner_parameters_are_named(bad, msg):
     with pytest.raises(ValueError, match=msg):
         cc.measure(sy.disc().outline(200) * 50, **bad)
@@ -144,7 +149,11 @@ def test_other_sphericities_of_a_disc_and_a_rectangle():
         assert s == pytest.approx(1.0, abs=2e-3)
     rect = np.array([[0, 0], [4, 0], [4, 1], [0, 1]], float) * 50
     m = cc.measure(rect)
-    assert m.S == pytest.approx(0.25)
+    assert m.S_box == pytest.approx(0.25, rel=1e-12)
+    assert (m.length, m.width) == (pytest.approx(200), pytest.approx(50))
+    # S: smoothing rounds the corners (+0.0008) and the tie average adds (1 - S²)·delta /
+    # (A·(L/W + W/L)) = 0.0006 (tests/test_geometry.py checks that term against its closed form)
+    assert 0.25 < m.S < 0.2525
     assert m.S_circle_ratio == pytest.approx(0.5 / math.hypot(2, 0.5), rel=1e-9)
     assert m.S_area == pytest.approx(4 / (math.pi * (4 + 0.25)), rel=1e-9)
     assert m.RL is not None and m.SL == 25
@@ -217,6 +226,8 @@ def _rotations(img):
     """The grain image rotated about the grain's centroid (bilinear, threshold at half)."""
     import cv2
 
+    pad = int(np.ceil(np.hypot(*img.shape) - min(img.shape))) // 2 + 2   # room for any angle
+    img = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
     h, w = img.shape
     ys, xs = np.nonzero(img)
     centre = (float(xs.mean()), float(ys.mean()))
@@ -240,9 +251,9 @@ def test_rotating_a_real_grain_image_changes_R_little(grains_dir):
     assert np.ptp(Rs) <= 0.05
 
 
-@pytest.mark.xfail(strict=True, reason="open defect: S of o1.png spreads 0.029 over rotations (target 0.02): "
-                                       "two minimum-area rectangles within 0.5 % in area")
 def test_rotating_a_real_grain_image_changes_S_little(grains_dir):
+    # o1.png has two rectangles within 0.1 % in area (S 0.845 and 0.875): the minimum-area
+    # rectangle of the pixel outline alone (S_box) spreads 0.029
     Ss = [m.S for m in _o1_rotations(grains_dir)]
     assert np.ptp(Ss) <= 0.02
 
@@ -253,15 +264,18 @@ def test_rotating_a_real_grain_image_changes_S_little(grains_dir):
 ROTATION_KNOWN_MISS = {215}
 
 
-def test_rotating_real_grains_changes_R_little(grains_dir):
+def test_rotating_real_grains_changes_R_and_S_little(grains_dir):
     gs = [g for g in cc.read_grains(grains_dir / "barton_creek_mask.png", min_area=2000).grains
           if 2 * math.sqrt(g.area_px / math.pi) >= 200]
     assert len(gs) >= 5
-    spread = {g.label: np.ptp([m.R for m in _rotations(cc.mask_of_outline(g.outline))])
-              for g in gs}
+    ms = {g.label: _rotations(cc.mask_of_outline(g.outline)) for g in gs}
+    spread = {k: np.ptp([m.R for m in v]) for k, v in ms.items()}
     misses = {k for k, v in spread.items() if not v <= 0.05}
     assert misses <= ROTATION_KNOWN_MISS, spread
     assert np.median(list(spread.values())) <= 0.045, spread
+    # S: every grain, including 150, 191 and 270 whose S_box spreads 0.023-0.035
+    s_spread = {k: np.ptp([m.S for m in v]) for k, v in ms.items()}
+    assert max(s_spread.values()) <= 0.02, s_spread
 
 
 def test_real_grains_all_measure(grains_dir):

@@ -65,6 +65,12 @@ void export_geometry(pyb::module_& m) {
     const Rect r = min_area_rect(convex_hull(to_polygon(a)));
     return pyb::make_tuple(r.center.x(), r.center.y(), r.length, r.width, r.angle);
   });
+  m.def(
+      "tie_averaged_sphericity",
+      [](const Array& a, double sigma) {
+        return tie_averaged_sphericity(convex_hull(to_polygon(a)), sigma);
+      },
+      pyb::arg("points"), pyb::arg("sigma"));
   m.def("min_enclosing_circle",
         [](const Array& a) { return to_tuple(min_enclosing_circle(to_polygon(a))); });
   m.def(

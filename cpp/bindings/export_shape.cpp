@@ -18,6 +18,7 @@ pyb::dict to_dict(const Measurement& m) {
   d["mic"] = to_tuple(m.mic);
   d["ellipse"] = pyb::make_tuple(m.ellipse_major, m.ellipse_minor, m.ellipse_angle);
   d["S"] = m.S;
+  d["S_box"] = m.S_box;
   d["S_area"] = m.S_area;
   d["S_diameter"] = m.S_diameter;
   d["S_circle_ratio"] = m.S_circle_ratio;
@@ -68,6 +69,7 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("corner_split", &RoundnessParams::corner_split)
       .def_readwrite("corner_level", &RoundnessParams::corner_level)
       .def_readwrite("corner_softness", &RoundnessParams::corner_softness)
+      .def_readwrite("sphericity_tie_px", &RoundnessParams::sphericity_tie_px)
       .def("check", &RoundnessParams::check);
   m.def(
       "measure",

@@ -204,6 +204,107 @@ Rect min_area_rect(const Polygon& hull) {
 
 namespace {
 
+// On [t0, t1] the extreme vertices of the hull along u = (cos t, sin t) and n = (-sin t, cos t)
+// are fixed, so the rectangle at orientation t has sides p·u and q·n.
+struct CaliperPiece {
+  double t0, t1;
+  Vec2 p, q;
+};
+
+// Rotating calipers over t in [0, pi/2): the pieces between the edge directions folded into
+// that range. O(h log h) for h hull vertices (counter-clockwise, no collinear vertices).
+std::vector<CaliperPiece> caliper_pieces(const Polygon& hull) {
+  const size_t n = hull.size();
+  std::vector<double> brk;
+  brk.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 e = hull[(i + 1) % n] - hull[i];
+    double t = std::fmod(std::atan2(e.y(), e.x()), M_PI / 2);
+    if (t < 0) t += M_PI / 2;
+    if (t >= M_PI / 2) t = 0;
+    brk.push_back(t);
+  }
+  std::sort(brk.begin(), brk.end());
+  brk.erase(std::unique(brk.begin(), brk.end()), brk.end());
+  std::vector<CaliperPiece> out;
+  out.reserve(brk.size());
+  size_t ext[4] = {0, 0, 0, 0};  // extreme vertex along u, n, -u, -n
+  bool first = true;
+  for (size_t k = 0; k < brk.size(); ++k) {
+    const double t0 = brk[k], t1 = k + 1 < brk.size() ? brk[k + 1] : brk[0] + M_PI / 2;
+    if (!(t1 - t0 > 1e-13)) continue;
+    const double tm = 0.5 * (t0 + t1);
+    const Vec2 u(std::cos(tm), std::sin(tm)), nv(-u.y(), u.x());
+    const Vec2 dir[4] = {u, nv, -u, -nv};
+    for (int d = 0; d < 4; ++d) {
+      size_t& i = ext[d];
+      if (first) {
+        for (size_t j = 1; j < n; ++j)
+          if (hull[j].dot(dir[d]) > hull[i].dot(dir[d])) i = j;
+      } else {
+        // the extreme vertex only moves forward (counter-clockwise) as t grows
+        for (size_t step = 0; step < n && hull[(i + 1) % n].dot(dir[d]) > hull[i].dot(dir[d]); ++step)
+          i = (i + 1) % n;
+      }
+    }
+    first = false;
+    out.push_back({t0, t1, hull[ext[0]] - hull[ext[2]], hull[ext[1]] - hull[ext[3]]});
+  }
+  return out;
+}
+
+}  // namespace
+
+double tie_averaged_sphericity(const Polygon& hull, double sigma) {
+  if (hull.size() < 3) throw InputError("hull has fewer than 3 vertices");
+  const std::vector<CaliperPiece> pieces = caliper_pieces(hull);
+  auto extents = [](const CaliperPiece& c, double t, double& a, double& b) {
+    const double co = std::cos(t), si = std::sin(t);
+    a = c.p.x() * co + c.p.y() * si;
+    b = -c.q.x() * si + c.q.y() * co;
+  };
+  // on a piece the area a·b is C + D·cos(2t + phi) without interior minimum (where it would
+  // lie, one side would be negative), so the minimum-area rectangle is at a piece end
+  double a_min = INFINITY, s_min = 1, len_min = 0, wid_min = 0;
+  for (const CaliperPiece& c : pieces)
+    for (double t : {c.t0, c.t1}) {
+      double a, b;
+      extents(c, t, a, b);
+      if (a * b < a_min) a_min = a * b, s_min = std::min(a, b) / std::max(a, b), len_min = a, wid_min = b;
+    }
+  if (!(a_min > 0)) return 1.0;
+  const double delta = sigma * 2 * (len_min + wid_min);
+  if (!(delta > 0) || !std::isfinite(delta)) return s_min;
+  static const double gx[5] = {0.0, -0.5384693101056831, 0.5384693101056831, -0.9061798459386640,
+                               0.9061798459386640};
+  static const double gw[5] = {0.5688888888888889, 0.4786286704993665, 0.4786286704993665,
+                               0.2369268850561891, 0.2369268850561891};
+  double sw = 0, sws = 0;
+  for (const CaliperPiece& c : pieces) {
+    double a0, b0, a1, b1;
+    extents(c, c.t0, a0, b0);
+    extents(c, c.t1, a1, b1);
+    if (std::min(a0 * b0, a1 * b1) - a_min > 40 * delta) continue;  // weight below e^-40
+    // |dA/dt| <= 2|p||q|: pieces of length delta/(|p||q|) change the weight by at most e^2
+    const double len = c.t1 - c.t0;
+    const int m = static_cast<int>(std::clamp(std::ceil(len * c.p.norm() * c.q.norm() / delta), 1.0, 4096.0));
+    const double h = len / m;
+    for (int j = 0; j < m; ++j) {
+      const double mid = c.t0 + (j + 0.5) * h;
+      for (int g = 0; g < 5; ++g) {
+        double a, b;
+        extents(c, mid + 0.5 * h * gx[g], a, b);
+        const double w = 0.5 * h * gw[g] * std::exp(-(a * b - a_min) / delta);
+        sw += w;
+        sws += w * (a < b ? a / b : b / a);
+      }
+    }
+  }
+  return sw > 0 ? sws / sw : s_min;
+}
+
+namespace {
+
 Circle circle_two(const Vec2& a, const Vec2& b) { return {0.5 * (a + b), 0.5 * (a - b).norm()}; }
 
 Circle circle_three(const Vec2& a, const Vec2& b, const Vec2& c) {

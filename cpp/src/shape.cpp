@@ -40,6 +40,8 @@ void RoundnessParams::check() const {
   if (!(corner_level >= 0 && corner_level < 1)) bad("corner_level", corner_level, "must be in [0, 1)");
   if (!(corner_softness >= 0) || !std::isfinite(corner_softness))
     bad("corner_softness", corner_softness, "must be >= 0");
+  if (!(sphericity_tie_px >= 0) || !std::isfinite(sphericity_tie_px))
+    bad("sphericity_tie_px", sphericity_tie_px, "must be >= 0");
 }
 
 int Measurement::RL() const { return static_cast<int>(std::lround(100.0 * R)); }
@@ -572,7 +574,7 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
     if (m.ellipse_angle <= -M_PI / 2) m.ellipse_angle += M_PI;
     m.S_ellipse = l1 > 0 ? std::sqrt(l2 / l1) : 1.0;
   }
-  m.S = m.box.length > 0 ? m.box.width / m.box.length : 1.0;
+  m.S_box = m.box.length > 0 ? m.box.width / m.box.length : 1.0;
   m.S_area = m.area / (M_PI * m.mec.r * m.mec.r);
   m.S_diameter = m.d / (2 * m.mec.r);
   m.S_circle_ratio = m.mic.r / m.mec.r;
@@ -608,6 +610,9 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   m.corners = std::move(corners);
   m.smoothed.resize(s.size());
   for (size_t i = 0; i < s.size(); ++i) m.smoothed[i] = s[i] / m.scale + m.centroid;
+  // Krumbein–Sloss on the smoothed outline, whose extents are free of the pixel staircase,
+  // with near-tied rectangles averaged
+  m.S = tie_averaged_sphericity(convex_hull(m.smoothed), prm.sphericity_tie_px);
   m.S_perimeter = M_PI * m.d / perimeter(m.smoothed);
   return m;
 }

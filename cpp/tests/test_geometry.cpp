@@ -40,6 +40,22 @@ TEST_CASE("min-area rectangle and enclosing circle of a rotated rectangle") {
   CHECK(c.r == doctest::Approx(std::hypot(2.0, 0.5)).epsilon(1e-12));
 }
 
+TEST_CASE("tie-averaged sphericity: plain minimum at sigma 0, rotation invariant, small-angle bias") {
+  const double sigma = 0.05, L = 200, W = 50;
+  const double s0 = tie_averaged_sphericity(convex_hull(rect(L, W, 0.0)), sigma);
+  for (double ang : {0.3, 1.1, 2.9}) {
+    const Polygon h = convex_hull(rect(L, W, ang, {5, -3}));
+    CHECK(tie_averaged_sphericity(h, 0.0) == doctest::Approx(W / L).epsilon(1e-12));
+    CHECK(tie_averaged_sphericity(h, sigma) == doctest::Approx(s0).epsilon(1e-10));
+  }
+  // near the minimum the excess area is A (L/W + W/L) |t| and S grows by (1 - S^2) |t|, so the
+  // weighted mean exceeds W/L by (1 - S^2) delta / (A (L/W + W/L)), delta = sigma · perimeter
+  const double delta = sigma * 2 * (L + W), S = W / L;
+  CHECK(s0 - S == doctest::Approx((1 - S * S) * delta / (L * W * (L / W + W / L))).epsilon(0.02));
+  // a square's bounding box is a square at every orientation, so even a wide average gives 1
+  CHECK(tie_averaged_sphericity(convex_hull(rect(10, 10, 0.2)), 10.0) == doctest::Approx(1).epsilon(1e-12));
+}
+
 TEST_CASE("validate_polygon rejects bad outlines with a named reason") {
   CHECK_THROWS_AS(validate_polygon({{0, 0}, {1, 0}}), InputError);
   CHECK_THROWS_AS(validate_polygon({{0, 0}, {1, 0}, {2, 0}}), InputError);

@@ -28,7 +28,8 @@ RoundnessParams = _core.RoundnessParams
 _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_dev", "max_dev_px",
                 "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
                 "min_corner_points", "phases", "corner_method", "curvature_window",
-                "curvature_window_px", "corner_split", "corner_level", "corner_softness")
+                "curvature_window_px", "corner_split", "corner_level", "corner_softness",
+                "sphericity_tie_px")
 
 
 def params(**kw) -> RoundnessParams:
@@ -67,7 +68,8 @@ class Measurement:
     width: float                 # d2: short side
     box_angle: float             # direction of the long side (rad)
     box_center: tuple            # centre of the minimum-area rectangle
-    S: float                     # Krumbein-Sloss sphericity d2/d1 (default)
+    S: float                     # Krumbein-Sloss sphericity: d2/d1, near-tied rectangles averaged (default)
+    S_box: float                 # width / length of the minimum-area rectangle alone
     S_area: float                # A / area of the minimum enclosing circle
     S_diameter: float            # d / diameter of the minimum enclosing circle
     S_circle_ratio: float        # inscribed / circumscribed diameter
@@ -113,7 +115,7 @@ def _from_dict(d: dict, source: str = "", label: int = 0) -> Measurement:
     cx, cy, length, width, ang = d["box"]
     return Measurement(
         d=d["d"], area=d["area"], perimeter=d["perimeter"], centroid=tuple(d["centroid"]),
-        length=length, width=width, box_angle=ang, box_center=(cx, cy), S=d["S"], S_area=d["S_area"],
+        length=length, width=width, box_angle=ang, box_center=(cx, cy), S=d["S"], S_box=d["S_box"], S_area=d["S_area"],
         S_diameter=d["S_diameter"], S_circle_ratio=d["S_circle_ratio"],
         S_perimeter=d["S_perimeter"], S_ellipse=d["S_ellipse"], R=d["R"], r_ins=d["mic"][2],
         mic=tuple(d["mic"]), mec=tuple(d["mec"]), corners=d["corners"], corner_weights=d["corner_weights"], smoothed=d["smoothed"],

@@ -64,6 +64,16 @@ Polygon convex_hull(const Polygon& p);
 /// Minimum-area enclosing rectangle by rotating calipers over the hull edges.
 Rect min_area_rect(const Polygon& hull);
 
+/// Width/length of the bounding rectangles of a convex hull (counter-clockwise, as from
+/// convex_hull) averaged over their orientation theta in [0, pi/2) with weight
+/// exp(-(A(theta) - A_min) / (sigma * P_min)), where A_min and P_min are the area and perimeter
+/// of the minimum-area rectangle: rectangles whose area exceeds the minimum by less than a strip
+/// sigma wide around it count as near ties. Rotating calipers split theta into pieces with fixed
+/// extreme vertices (there the area is a sinusoid in 2·theta without interior minimum); each is
+/// integrated by Gauss–Legendre quadrature on sub-pieces short enough for the weight to change by
+/// at most e^2. O(h log h + quadrature points). sigma = 0 gives the minimum rectangle's width/length.
+double tie_averaged_sphericity(const Polygon& hull, double sigma);
+
 /// Smallest enclosing circle (Welzl's algorithm, iterative, deterministic order).
 Circle min_enclosing_circle(const Polygon& pts);
 

@@ -39,6 +39,11 @@ struct RoundnessParams {
   // a corner whose peak curvature is k/r_ins counts with weight smoothstep((k - 1) / softness)
   // in the mean radius (0: every corner sharper than the inscribed circle counts fully)
   double corner_softness = 1.0;
+  // Krumbein–Sloss S is taken on the smoothed outline (free of the pixel staircase) and
+  // averages the bounding rectangles whose area exceeds the minimum by less than a strip this
+  // many input pixels wide around it (weight exp(-excess / strip)), because pixel noise decides
+  // between such near ties. 0: the smoothed outline's minimum-area rectangle alone.
+  double sphericity_tie_px = 0.05;
   void check() const;
 };
 
@@ -59,7 +64,8 @@ struct Measurement {
   Circle mic;        // maximum inscribed circle (exact, on the input polygon)
   double ellipse_major = 0, ellipse_minor = 0, ellipse_angle = 0;  // moment-equivalent ellipse
   // sphericity
-  double S = 0;              // Krumbein–Sloss width/length of the min-area rectangle (default)
+  double S = 0;              // Krumbein–Sloss width/length (default): smoothed outline, near ties averaged
+  double S_box = 0;          // width/length of the input's minimum-area rectangle `box` alone
   double S_area = 0;         // A / area of the min enclosing circle
   double S_diameter = 0;     // d / diameter of the min enclosing circle
   double S_circle_ratio = 0; // r_ins / r_mec
