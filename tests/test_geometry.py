@@ -66,6 +66,8 @@ def test_tie_averaged_sphericity_matches_a_dense_scan(seed):
         assert got == pytest.approx(_tie_average_dense(pts, sigma), abs=2e-6)
     _, _, length, width, _ = _core.min_area_rect(pts)
     assert _core.tie_averaged_sphericity(pts, 0.0) == pytest.approx(width / length, rel=1e-12)
+    with pytest.raises(ValueError, match="sigma"):
+        _core.tie_averaged_sphericity(pts, -1.0)
 
 
 def test_tie_averaged_sphericity_of_a_rectangle_matches_its_closed_form():

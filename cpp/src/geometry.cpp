@@ -257,6 +257,7 @@ std::vector<CaliperPiece> caliper_pieces(const Polygon& hull) {
 
 double tie_averaged_sphericity(const Polygon& hull, double sigma) {
   if (hull.size() < 3) throw InputError("hull has fewer than 3 vertices");
+  if (!(sigma >= 0) || !std::isfinite(sigma)) throw InputError("tie strip sigma must be finite and >= 0");
   const std::vector<CaliperPiece> pieces = caliper_pieces(hull);
   auto extents = [](const CaliperPiece& c, double t, double& a, double& b) {
     const double co = std::cos(t), si = std::sin(t);
@@ -280,17 +281,19 @@ double tie_averaged_sphericity(const Polygon& hull, double sigma) {
   static const double gw[5] = {0.5688888888888889, 0.4786286704993665, 0.4786286704993665,
                                0.2369268850561891, 0.2369268850561891};
   double sw = 0, sws = 0;
-  for (const CaliperPiece& c : pieces) {
-    double a0, b0, a1, b1;
-    extents(c, c.t0, a0, b0);
-    extents(c, c.t1, a1, b1);
-    if (std::min(a0 * b0, a1 * b1) - a_min > 40 * delta) continue;  // weight below e^-40
-    // |dA/dt| <= 2|p||q|: pieces of length delta/(|p||q|) change the weight by at most e^2
-    const double len = c.t1 - c.t0;
-    const int m = static_cast<int>(std::clamp(std::ceil(len * c.p.norm() * c.q.norm() / delta), 1.0, 4096.0));
+  // Gauss–Legendre on [lo, hi], where width/length is smooth (no a = b crossing inside)
+  auto integrate = [&](const CaliperPiece& c, double lo, double hi) {
+    // A = C + D cos(2t + phi) with |D| <= |p||q|/2, so |dA/dt| <= |A'(mid)| + |p||q|·len;
+    // sub-pieces of length delta/max|A'| change the weight by at most a factor e
+    const double len = hi - lo, tm = 0.5 * (lo + hi);
+    const double co = std::cos(tm), si = std::sin(tm);
+    const double am = c.p.x() * co + c.p.y() * si, bm = -c.q.x() * si + c.q.y() * co;
+    const double dam = -c.p.x() * si + c.p.y() * co, dbm = -c.q.x() * co - c.q.y() * si;
+    const double slope = std::abs(dam * bm + am * dbm) + c.p.norm() * c.q.norm() * len;
+    const int m = static_cast<int>(std::clamp(std::ceil(len * slope / delta), 1.0, 4096.0));
     const double h = len / m;
     for (int j = 0; j < m; ++j) {
-      const double mid = c.t0 + (j + 0.5) * h;
+      const double mid = lo + (j + 0.5) * h;
       for (int g = 0; g < 5; ++g) {
         double a, b;
         extents(c, mid + 0.5 * h * gx[g], a, b);
@@ -298,6 +301,26 @@ double tie_averaged_sphericity(const Polygon& hull, double sigma) {
         sw += w;
         sws += w * (a < b ? a / b : b / a);
       }
+    }
+  };
+  for (const CaliperPiece& c : pieces) {
+    double a0, b0, a1, b1;
+    extents(c, c.t0, a0, b0);
+    extents(c, c.t1, a1, b1);
+    if (std::min(a0 * b0, a1 * b1) - a_min > 36 * delta) continue;  // weight below e^-36
+    // a - b = (p.x - q.y) cos t + (p.y + q.x) sin t vanishes at psi + pi/2 (mod pi), at most
+    // once on a piece (pieces are shorter than pi/2): split there, where width/length has a kink
+    const double psi = std::atan2(c.p.y() + c.q.x(), c.p.x() - c.q.y());
+    double cut = NAN;
+    for (int k = -3; k <= 3; ++k) {
+      const double z = psi + M_PI / 2 + k * M_PI;
+      if (z > c.t0 && z < c.t1) cut = z;
+    }
+    if (std::isnan(cut)) {
+      integrate(c, c.t0, c.t1);
+    } else {
+      integrate(c, c.t0, cut);
+      integrate(c, cut, c.t1);
     }
   }
   return sw > 0 ? sws / sw : s_min;

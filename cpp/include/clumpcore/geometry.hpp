@@ -70,8 +70,9 @@ Rect min_area_rect(const Polygon& hull);
 /// of the minimum-area rectangle: rectangles whose area exceeds the minimum by less than a strip
 /// sigma wide around it count as near ties. Rotating calipers split theta into pieces with fixed
 /// extreme vertices (there the area is a sinusoid in 2·theta without interior minimum); each is
-/// integrated by Gauss–Legendre quadrature on sub-pieces short enough for the weight to change by
-/// at most e^2. O(h log h + quadrature points). sigma = 0 gives the minimum rectangle's width/length.
+/// split where width and length swap (a kink of width/length) and integrated by 5-point
+/// Gauss–Legendre quadrature on sub-pieces short enough for the weight to change by at most a
+/// factor e. O(h log h + quadrature points). sigma = 0 gives the minimum rectangle's width/length.
 double tie_averaged_sphericity(const Polygon& hull, double sigma);
 
 /// Smallest enclosing circle (Welzl's algorithm, iterative, deterministic order).
