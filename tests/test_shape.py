@@ -117,10 +117,25 @@ def test_hard_corner_acceptance_gives_unit_weights():
                                      (dict(corner_level=1.0), "corner_level"),
                                      (dict(curvature_window=0), "curvature_window"),
                                      (dict(sphericity_tie_px=-0.1), "sphericity_tie_px"),
+                                     (dict(window_phases=0), "window_phases"),
+                                     (dict(window_spread=0.5), "window_spread"),
                                      (dict(sphericity_tie_px=float("nan")), "sphericity_tie_px")])
 def test_bad_corner_parameters_are_named(bad, msg):
     with pytest.raises(ValueError, match=msg):
         cc.measure(sy.disc().outline(200) * 50, **bad)
+
+
+def test_window_phases_average_R_over_the_windows():
+    img = sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.4), 0.3), 220)
+    g = cc.grains_from_mask(img > 0).grains[0]
+    spread = 0.2
+    one = [cc.measure(g, curvature_window=50 * f, curvature_window_px=36 * f)
+           for f in (1 - spread, 1.0, 1 + spread)]
+    three = cc.measure(g, window_phases=3, window_spread=spread)
+    assert three.R == pytest.approx(np.mean([m.R for m in one]), rel=1e-12)
+    # the corners shown are those of the window whose R is nearest the mean
+    near = min(one, key=lambda m: abs(m.R - three.R))
+    assert np.array_equal(three.corners, near.corners)
 
 
 # (an ellipse is left out: its curvature changes continuously, so where its "corners" end is

@@ -70,6 +70,8 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("corner_level", &RoundnessParams::corner_level)
       .def_readwrite("corner_softness", &RoundnessParams::corner_softness)
       .def_readwrite("sphericity_tie_px", &RoundnessParams::sphericity_tie_px)
+      .def_readwrite("window_phases", &RoundnessParams::window_phases)
+      .def_readwrite("window_spread", &RoundnessParams::window_spread)
       .def("check", &RoundnessParams::check);
   m.def(
       "measure",

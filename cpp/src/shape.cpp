@@ -40,6 +40,8 @@ void RoundnessParams::check() const {
   if (!(corner_level >= 0 && corner_level < 1)) bad("corner_level", corner_level, "must be in [0, 1)");
   if (!(corner_softness >= 0) || !std::isfinite(corner_softness))
     bad("corner_softness", corner_softness, "must be >= 0");
+  if (window_phases < 1 || window_phases > 15) bad("window_phases", window_phases, "must be in [1, 15]");
+  if (!(window_spread >= 0 && window_spread < 0.5)) bad("window_spread", window_spread, "must be in [0, 0.5)");
   if (!(sphericity_tie_px >= 0) || !std::isfinite(sphericity_tie_px))
     bad("sphericity_tie_px", sphericity_tie_px, "must be >= 0");
 }
@@ -66,6 +68,18 @@ Eigen::Matrix3Xd local_quadratic_kernels(int half) {
   return xtwx.inverse() * xw;
 }
 
+// x and y of a closed curve's points with `pad` points of wrap-around on both sides, so that a
+// window [i - pad, i + pad] is x[i .. i + 2 pad] (contiguous: the filters below vectorise)
+void periodic_coordinates(const Polygon& pts, int pad, std::vector<double>& x, std::vector<double>& y) {
+  const int n = static_cast<int>(pts.size());
+  x.resize(n + 2 * pad);
+  y.resize(n + 2 * pad);
+  for (int j = 0; j < n + 2 * pad; ++j) {
+    const Vec2& p = pts[((j - pad) % n + n) % n];
+    x[j] = p.x(), y[j] = p.y();
+  }
+}
+
 }  // namespace
 
 Polygon loess_closed(const Polygon& pts, double span, int min_points) {
@@ -76,12 +90,18 @@ Polygon loess_closed(const Polygon& pts, double span, int min_points) {
   if (q < 5) return pts;  // a quadratic needs more than 3 points to smooth anything
   const int m = (q - 1) / 2;
   const Eigen::Matrix3Xd k = local_quadratic_kernels(m);
-  Polygon out(n, Vec2::Zero());
-  for (int i = 0; i < n; ++i) {
-    Vec2 s = Vec2::Zero();
-    for (int t = -m; t <= m; ++t) s += k(0, t + m) * pts[((i + t) % n + n) % n];
-    out[i] = s;
+  std::vector<double> x, y;
+  periodic_coordinates(pts, m, x, y);
+  // tap-major loops: each pass is an independent multiply-add per point, which vectorises
+  std::vector<double> sx(n, 0.0), sy(n, 0.0);
+  for (int t = 0; t <= 2 * m; ++t) {
+    const double w = k(0, t);
+    const double* xt = x.data() + t;
+    const double* yt = y.data() + t;
+    for (int i = 0; i < n; ++i) sx[i] += w * xt[i], sy[i] += w * yt[i];
   }
+  Polygon out(n);
+  for (int i = 0; i < n; ++i) out[i] = Vec2(sx[i], sy[i]);
   return out;
 }
 
@@ -89,43 +109,48 @@ std::vector<double> curvature_closed(const Polygon& pts, int half) {
   const int n = static_cast<int>(pts.size());
   half = std::max(2, std::min(half, (n - 1) / 2));
   const Eigen::Matrix3Xd k = local_quadratic_kernels(half);
+  std::vector<double> x, y;
+  periodic_coordinates(pts, half, x, y);
+  // tap-major loops (they vectorise); the first-derivative kernel is odd and the second even,
+  // so taps t and -t share one multiply
+  std::vector<double> d1x(n, 0.0), d1y(n, 0.0), d2x(n, 0.0), d2y(n, 0.0);
+  {
+    const double c2 = 2 * k(2, half);
+    const double* xc = x.data() + half;
+    const double* yc = y.data() + half;
+    for (int i = 0; i < n; ++i) d2x[i] = c2 * xc[i], d2y[i] = c2 * yc[i];
+  }
+  for (int t = 1; t <= half; ++t) {
+    const double c1 = k(1, half + t), c2 = 2 * k(2, half + t);
+    const double *xp = x.data() + half + t, *xm = x.data() + half - t;
+    const double *yp = y.data() + half + t, *ym = y.data() + half - t;
+    for (int i = 0; i < n; ++i) {
+      d1x[i] += c1 * (xp[i] - xm[i]);
+      d1y[i] += c1 * (yp[i] - ym[i]);
+      d2x[i] += c2 * (xp[i] + xm[i]);
+      d2y[i] += c2 * (yp[i] + ym[i]);
+    }
+  }
   std::vector<double> out(n);
   for (int i = 0; i < n; ++i) {
-    Vec2 d1 = Vec2::Zero(), d2 = Vec2::Zero();
-    for (int t = -half; t <= half; ++t) {
-      const Vec2& p = pts[((i + t) % n + n) % n];
-      d1 += k(1, t + half) * p;
-      d2 += 2 * k(2, t + half) * p;
-    }
-    const double sp = d1.norm();
-    out[i] = sp > 0 ? cross(d1, d2) / (sp * sp * sp) : 0.0;
+    const double sp2 = d1x[i] * d1x[i] + d1y[i] * d1y[i];
+    out[i] = sp2 > 0 ? (d1x[i] * d2y[i] - d1y[i] * d2x[i]) / (sp2 * std::sqrt(sp2)) : 0.0;
   }
   return out;
 }
 
 std::vector<int> discretise_closed(const Polygon& pts, double tol) { return douglas_peucker_closed(pts, tol); }
 
-Circle fit_circle(const Polygon& pts) {
-  const int n = static_cast<int>(pts.size());
-  if (n < 3) throw InputError("a circle fit needs at least 3 points");
+namespace {
+
+// Gauss–Newton on the geometric residuals |p - c| - r from the circle (c, r); pts are centred
+// on `mean` for conditioning
+Circle refine_circle(const Polygon& pts, Circle start) {
   Vec2 mean = Vec2::Zero();
   for (const Vec2& p : pts) mean += p;
-  mean /= n;
-  // Kåsa: minimise sum (x^2 + y^2 + D x + E y + F)^2 on centred coordinates
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-  for (const Vec2& p0 : pts) {
-    const Vec2 p = p0 - mean;
-    const Eigen::Vector3d row(p.x(), p.y(), 1.0);
-    a += row * row.transpose();
-    rhs -= row * p.squaredNorm();
-  }
-  const Eigen::Vector3d sol = a.ldlt().solve(rhs);
-  Vec2 c(-0.5 * sol[0], -0.5 * sol[1]);
-  double r2 = c.squaredNorm() - sol[2];
-  if (!(r2 > 0) || !std::isfinite(r2)) return {mean, INFINITY};
-  double r = std::sqrt(r2);
-  // Gauss–Newton on the geometric residuals |p - c| - r
+  mean /= static_cast<double>(pts.size());
+  Vec2 c = start.c - mean;
+  double r = start.r;
   for (int it = 0; it < 20; ++it) {
     Eigen::Matrix3d jtj = Eigen::Matrix3d::Zero();
     Eigen::Vector3d jtr = Eigen::Vector3d::Zero();
@@ -146,6 +171,30 @@ Circle fit_circle(const Polygon& pts) {
   }
   if (!(r > 0) || !std::isfinite(r)) return {mean, INFINITY};
   return {c + mean, r};
+}
+
+}  // namespace
+
+Circle fit_circle(const Polygon& pts) {
+  const int n = static_cast<int>(pts.size());
+  if (n < 3) throw InputError("a circle fit needs at least 3 points");
+  Vec2 mean = Vec2::Zero();
+  for (const Vec2& p : pts) mean += p;
+  mean /= n;
+  // Kåsa: minimise sum (x^2 + y^2 + D x + E y + F)^2 on centred coordinates
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (const Vec2& p0 : pts) {
+    const Vec2 p = p0 - mean;
+    const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+    a += row * row.transpose();
+    rhs -= row * p.squaredNorm();
+  }
+  const Eigen::Vector3d sol = a.ldlt().solve(rhs);
+  const Vec2 c(-0.5 * sol[0], -0.5 * sol[1]);
+  const double r2 = c.squaredNorm() - sol[2];
+  if (!(r2 > 0) || !std::isfinite(r2)) return {mean, INFINITY};
+  return refine_circle(pts, {c + mean, std::sqrt(r2)});
 }
 
 namespace {
@@ -361,13 +410,13 @@ class CornerFinder {
 // with circles fitted on the finely smoothed outline (so their radii keep the detail).
 class CurvatureCorners {
  public:
-  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, int half, double tol)
-      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(tol), n_(static_cast<int>(s.size())) {
-    k_ = curvature_closed(s, half);
-    for (double& v : k_) v *= r_ins;
-  }
+  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, double tol)
+      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(tol), n_(static_cast<int>(s.size())) {}
 
-  std::vector<Corner> find() const {
+  // the corners with the curvature measured over 2·half + 1 points
+  std::vector<Corner> find(int half) {
+    k_ = curvature_closed(s_, half);
+    for (double& v : k_) v *= r_ins_;
     std::vector<Corner> out;
     // an outline that one circle fits within tolerance is a disc: a single corner, R = 1
     const Circle disc = fit_circle(s_);
@@ -454,18 +503,18 @@ class CurvatureCorners {
   // coarse peak is wider than its arc). The radius is capped by r_ins and by the clearance of
   // the centre (over inside_factor): a circle that would poke out shrinks, it does not vanish.
   bool fit(int lo, int hi, double w, Corner& out) const {
-    auto fit_range = [&](int a, int b) {
+    auto points = [&](int a, int b) {
       Polygon pts;
       pts.reserve(b - a);
       for (int i = a; i < b; ++i) pts.push_back(pt(i));
-      return fit_circle(pts);
+      return pts;
     };
-    Circle c = fit_range(lo, hi);
+    Circle c = fit_circle(points(lo, hi));
     while (hi - lo > prm_.min_corner_points && std::isfinite(c.r) &&
            worst_residual(c, lo, hi) > prm_.fit_tolerance * c.r + tol_) {
       const double ea = std::abs((pt(lo) - c.c).norm() - c.r), eb = std::abs((pt(hi - 1) - c.c).norm() - c.r);
       (ea > eb) ? ++lo : --hi;
-      c = fit_range(lo, hi);
+      c = refine_circle(points(lo, hi), c);  // one point fewer: start from the last fit
     }
     if (!std::isfinite(c.r) || !inside_(c.c)) return false;
     // the fitted arc must turn the way the outline does (centre on the inner side)
@@ -592,12 +641,31 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   const double tol = std::max(prm.max_dev, prm.max_dev_px * m.scale);
   std::vector<Corner> corners;
   if (prm.corner_method == "curvature") {
-    const int half = std::max(static_cast<int>(std::lround(0.5 * prm.curvature_window / prm.spacing)),
-                              static_cast<int>(std::lround(0.5 * prm.curvature_window_px * m.scale / prm.spacing)));
-    corners = CurvatureCorners(s, r_ins, prm, half, prm.pixel_tolerance * m.scale).find();
-    double sw = 0, swr = 0;
-    for (const Corner& c : corners) sw += c.weight, swr += c.weight * c.circle.r;
-    m.R = sw > 0 ? swr / sw / r_ins : NAN;
+    // R averaged over window_phases curvature windows spread evenly over +-window_spread of the
+    // nominal one: which corners pass, split or fade is decided anew at each, so the mean does
+    // not hang on one window's yes/no decisions. The corners kept are those of the window whose
+    // R is nearest the mean.
+    CurvatureCorners finder(s, r_ins, prm, prm.pixel_tolerance * m.scale);
+    const int np = prm.window_phases;
+    std::vector<std::vector<Corner>> sets(np);
+    std::vector<double> Rs(np, NAN);
+    double sum_R = 0;
+    int n_R = 0;
+    for (int k = 0; k < np; ++k) {
+      const double f = np > 1 ? 1 + prm.window_spread * (2.0 * k / (np - 1) - 1) : 1.0;
+      const int half = std::max(static_cast<int>(std::lround(0.5 * f * prm.curvature_window / prm.spacing)),
+                                static_cast<int>(std::lround(0.5 * f * prm.curvature_window_px * m.scale / prm.spacing)));
+      sets[k] = finder.find(std::max(half, 1));
+      double sw = 0, swr = 0;
+      for (const Corner& c : sets[k]) sw += c.weight, swr += c.weight * c.circle.r;
+      if (sw > 0) Rs[k] = swr / sw / r_ins, sum_R += Rs[k], ++n_R;
+    }
+    m.R = n_R ? sum_R / n_R : NAN;
+    int pick = np / 2;  // the nominal window unless another is nearer the mean
+    for (int k = 0; k < np; ++k)
+      if (std::isfinite(Rs[k]) && (!std::isfinite(Rs[pick]) || std::abs(Rs[k] - m.R) < std::abs(Rs[pick] - m.R)))
+        pick = k;
+    corners = std::move(sets[pick]);
   } else {
     corners = chord_corners(s, r_ins, prm, window, tol, m.scale, m.R, m.key_points);
   }

@@ -38,6 +38,8 @@ class RoundnessParams:
     corner_level: float
     corner_softness: float
     sphericity_tie_px: float
+    window_phases: int
+    window_spread: float
     def __init__(self) -> None: ...
     def check(self) -> None: ...
 
