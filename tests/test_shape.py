@@ -102,11 +102,12 @@ def test_both_corner_methods_agree_on_exact_outlines():
 def test_hard_corner_acceptance_gives_unit_weights():
     img = sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.5), 0.3), 240)
     g = cc.grains_from_mask(img > 0).grains[0]
-    hard = cc.measure(g, corner_softness=0)
+    # one curvature window, so that R comes from the corners shown
+    hard = cc.measure(g, corner_softness=0, window_phases=1)
     assert np.all(hard.corner_weights == 1)
     r = hard.corners[:, 2] / hard.r_ins
     assert hard.R == pytest.approx(r.mean(), rel=1e-12)       # Wadell's plain mean
-    soft = cc.measure(g)
+    soft = cc.measure(g, window_phases=1)
     assert soft.R == pytest.approx(np.average(soft.corners[:, 2], weights=soft.corner_weights) / soft.r_ins,
                                    rel=1e-12)
 
@@ -129,7 +130,7 @@ def test_window_phases_average_R_over_the_windows():
     img = sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.4), 0.3), 220)
     g = cc.grains_from_mask(img > 0).grains[0]
     spread = 0.2
-    one = [cc.measure(g, curvature_window=50 * f, curvature_window_px=36 * f)
+    one = [cc.measure(g, curvature_window=50 * f, curvature_window_px=36 * f, window_phases=1)
            for f in (1 - spread, 1.0, 1 + spread)]
     three = cc.measure(g, window_phases=3, window_spread=spread)
     assert three.R == pytest.approx(np.mean([m.R for m in one]), rel=1e-12)
@@ -274,8 +275,8 @@ def test_rotating_a_real_grain_image_changes_S_little(grains_dir):
 
 
 # measured with the default parameters: 9 of the 10 grains >= 200 px (o1.png and barton_creek's
-# nine) spread <= 0.047; label 215 spreads 0.085 (a gentle corner near the inscribed circle's
-# curvature and a 2-px-radius corner that merges with its neighbour at one angle)
+# nine) spread <= 0.046, median 0.029; label 215 spreads 0.053 (a rough grain: 16 candidate
+# corners, several near Wadell's threshold; 0.085 with a single curvature window)
 ROTATION_KNOWN_MISS = {215}
 
 
@@ -287,7 +288,7 @@ def test_rotating_real_grains_changes_R_and_S_little(grains_dir):
     spread = {k: np.ptp([m.R for m in v]) for k, v in ms.items()}
     misses = {k for k, v in spread.items() if not v <= 0.05}
     assert misses <= ROTATION_KNOWN_MISS, spread
-    assert np.median(list(spread.values())) <= 0.045, spread
+    assert np.median(list(spread.values())) <= 0.035, spread   # measured 0.031
     # S: every grain, including 150, 191 and 270 whose S_box spreads 0.023-0.035
     s_spread = {k: np.ptp([m.S for m in v]) for k, v in ms.items()}
     assert max(s_spread.values()) <= 0.02, s_spread

@@ -411,23 +411,28 @@ class CornerFinder {
 class CurvatureCorners {
  public:
   CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, double tol)
-      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(tol), n_(static_cast<int>(s.size())) {}
-
-  // the corners with the curvature measured over 2·half + 1 points
-  std::vector<Corner> find(int half) {
-    k_ = curvature_closed(s_, half);
-    for (double& v : k_) v *= r_ins_;
-    std::vector<Corner> out;
-    // an outline that one circle fits within tolerance is a disc: a single corner, R = 1
+      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(tol), n_(static_cast<int>(s.size())) {
+    // an outline that one circle fits within tolerance is a disc: a single corner, R = 1. Such
+    // an outline lies inside the circle grown by the tolerance, which bounds its area: a grain
+    // with more area cannot pass, and the whole-outline fit is skipped
+    const double r_max = (1 + prm_.fit_tolerance) * r_ins_, e_max = prm_.fit_tolerance * r_max + tol_;
+    if (std::abs(signed_area(s_)) > M_PI * (r_max + e_max) * (r_max + e_max)) return;
     const Circle disc = fit_circle(s_);
     if (std::isfinite(disc.r) && disc.r <= (1 + prm_.fit_tolerance) * r_ins_ &&
         worst_residual(disc, 0, n_) <= prm_.fit_tolerance * disc.r + tol_) {
-      Corner d;
-      d.circle = {disc.c, std::min(disc.r, r_ins_)};
-      d.first = 0;
-      d.last = n_ - 1;
-      return {d};
+      disc_.circle = {disc.c, std::min(disc.r, r_ins_)};
+      disc_.first = 0;
+      disc_.last = n_ - 1;
+      is_disc_ = true;
     }
+  }
+
+  // the corners with the curvature measured over 2·half + 1 points
+  std::vector<Corner> find(int half) {
+    if (is_disc_) return {disc_};
+    k_ = curvature_closed(s_, half);
+    for (double& v : k_) v *= r_ins_;
+    std::vector<Corner> out;
     if (*std::min_element(k_.begin(), k_.end()) > 1.0) return out;  // no flatter point to start at
     int off = 0;  // start at a point that is not a corner part, so no run wraps
     while (k_[off] > 1.0) ++off;
@@ -537,6 +542,8 @@ class CurvatureCorners {
   double tol_;
   int n_;
   std::vector<double> k_;
+  Corner disc_;
+  bool is_disc_ = false;
 };
 
 // Zheng & Hryciw's corners: discretisation into chords, runs of convex vertices, fits accepted

@@ -34,7 +34,7 @@ struct RoundnessParams {
   std::string corner_method = "curvature";
   double curvature_window = 50.0;    // full width of the curvature window, standard units
   double curvature_window_px = 36.0; // ... but at least this many input pixels
-  int window_phases = 1;        // R is averaged over this many curvature windows, spread evenly
+  int window_phases = 3;        // R is averaged over this many curvature windows, spread evenly
   double window_spread = 0.16;  // ... over (1 +- window_spread) times the window
   double corner_split = 0.6;    // a dip below this fraction of both neighbouring peaks splits
   double corner_level = 0.5;    // fitted points: curvature >= this fraction of the peak
