@@ -23,19 +23,7 @@ METHODS = ("curvature", "chords")
 
 
 def rotate_all(img):
-    import cv2
-
-    # pad to the diagonal so that no rotation pushes the grain over the border
-    pad = int(np.ceil(np.hypot(*img.shape) - min(img.shape))) // 2 + 2
-    img = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
-    h, w = img.shape
-    ys, xs = np.nonzero(img)
-    centre = (float(xs.mean()), float(ys.mean()))
-    out = []
-    for a in ANGLES:
-        rot = cv2.warpAffine(img, cv2.getRotationMatrix2D(centre, a, 1.0), (w, h), flags=cv2.INTER_LINEAR)
-        out.append(cc.grains_from_mask(rot > 127).grains[0])
-    return out
+    return [cc.grains_from_mask(m).grains[0] for m in cc.rotated_masks(img, ANGLES)]
 
 
 def from_image(path):

@@ -119,6 +119,19 @@ def test_real_data_counts(grains_dir):
     assert len(one) == 1
 
 
+def test_rotated_masks_keep_the_grain_whole_at_any_angle():
+    img = np.zeros((20, 90), np.uint8)
+    img[5:15, 3:87] = 255                        # a 10 x 84 bar filling most of the canvas
+    crop = lambda a: a[np.ix_(a.any(1), a.any(0))]
+    same, quarter, oblique = cc.rotated_masks(img, (0, 90, 37))
+    assert np.array_equal(crop(same), img[5:15, 3:87] > 0)
+    assert np.array_equal(crop(quarter), (img[5:15, 3:87] > 0).T)   # exact for a quarter turn
+    # no angle pushes it over the border, and the area is kept to within the boundary pixels
+    for m in (same, quarter, oblique):
+        assert not (m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
+    assert abs(int(oblique.sum()) - 840) < 2 * (84 + 10)
+
+
 def test_mask_of_outline_gives_back_the_traced_pixels():
     from clumpcore import synthetic as sy
 

@@ -239,19 +239,8 @@ ANGLES = (0, 17, 45, 90, 133, 200, 301)
 
 
 def _rotations(img):
-    """The grain image rotated about the grain's centroid (bilinear, threshold at half)."""
-    import cv2
-
-    pad = int(np.ceil(np.hypot(*img.shape) - min(img.shape))) // 2 + 2   # room for any angle
-    img = cv2.copyMakeBorder(img, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
-    h, w = img.shape
-    ys, xs = np.nonzero(img)
-    centre = (float(xs.mean()), float(ys.mean()))
-    out = []
-    for ang in ANGLES:
-        rot = cv2.warpAffine(img, cv2.getRotationMatrix2D(centre, ang, 1.0), (w, h), flags=cv2.INTER_LINEAR)
-        out.append(cc.measure(cc.grains_from_mask(rot > 127).grains[0]))
-    return out
+    """Measurements of the grain image rotated about the grain's centroid by each of ANGLES."""
+    return [cc.measure(cc.grains_from_mask(m).grains[0]) for m in cc.rotated_masks(img, ANGLES)]
 
 
 def _o1_rotations(grains_dir):

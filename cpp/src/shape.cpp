@@ -546,6 +546,21 @@ class CurvatureCorners {
   bool is_disc_ = false;
 };
 
+// The mean of the finite values in Rs (NaN when there is none) and, in `pick`, the index of the
+// value nearest it: `pick` as given unless another is strictly nearer. R averaged over phases
+// keeps the corners of the phase whose R is nearest the mean.
+double mean_and_nearest(const std::vector<double>& Rs, size_t& pick) {
+  double sum = 0;
+  int n = 0;
+  for (double r : Rs)
+    if (std::isfinite(r)) sum += r, ++n;
+  const double mean = n ? sum / n : NAN;
+  for (size_t k = 0; k < Rs.size(); ++k)
+    if (std::isfinite(Rs[k]) && (!std::isfinite(Rs[pick]) || std::abs(Rs[k] - mean) < std::abs(Rs[pick] - mean)))
+      pick = k;
+  return mean;
+}
+
 // Zheng & Hryciw's corners: discretisation into chords, runs of convex vertices, fits accepted
 // or split or trimmed; R averaged over `phases` discretisation start points
 std::vector<Corner> chord_corners(const Polygon& s, double r_ins, const RoundnessParams& prm, int window,
@@ -556,12 +571,10 @@ std::vector<Corner> chord_corners(const Polygon& s, double r_ins, const Roundnes
   struct Phase {
     std::vector<int> keys;
     std::vector<Corner> corners;
-    double R = NAN;
   };
   std::vector<Phase> ph(prm.phases);
   const int n_s = static_cast<int>(s.size());
-  double sum_R = 0;
-  int n_R = 0;
+  std::vector<double> Rs(prm.phases, NAN);
   for (int k = 0; k < prm.phases; ++k) {
     const int off = static_cast<int>(static_cast<long>(k) * n_s / prm.phases);
     Polygon sk(s.size());
@@ -579,18 +592,10 @@ std::vector<Corner> chord_corners(const Polygon& s, double r_ins, const Roundnes
     }
     for (int& i : P.keys) i = (i + off) % n_s;
     std::sort(P.keys.begin(), P.keys.end());
-    if (!P.corners.empty()) {
-      P.R = sum / P.corners.size() / r_ins;
-      sum_R += P.R;
-      ++n_R;
-    }
+    if (!P.corners.empty()) Rs[k] = sum / P.corners.size() / r_ins;
   }
-  R = n_R ? sum_R / n_R : NAN;
   size_t pick = 0;
-  for (size_t k = 1; k < ph.size(); ++k)
-    if (std::isfinite(ph[k].R) && (!std::isfinite(ph[pick].R) ||
-                                   std::abs(ph[k].R - R) < std::abs(ph[pick].R - R)))
-      pick = k;
+  R = mean_and_nearest(Rs, pick);
   keys = std::move(ph[pick].keys);
   return std::move(ph[pick].corners);
 }
@@ -656,8 +661,6 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
     const int np = prm.window_phases;
     std::vector<std::vector<Corner>> sets(np);
     std::vector<double> Rs(np, NAN);
-    double sum_R = 0;
-    int n_R = 0;
     for (int k = 0; k < np; ++k) {
       const double f = np > 1 ? 1 + prm.window_spread * (2.0 * k / (np - 1) - 1) : 1.0;
       const int half = std::max(static_cast<int>(std::lround(0.5 * f * prm.curvature_window / prm.spacing)),
@@ -665,13 +668,10 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
       sets[k] = finder.find(std::max(half, 1));
       double sw = 0, swr = 0;
       for (const Corner& c : sets[k]) sw += c.weight, swr += c.weight * c.circle.r;
-      if (sw > 0) Rs[k] = swr / sw / r_ins, sum_R += Rs[k], ++n_R;
+      if (sw > 0) Rs[k] = swr / sw / r_ins;
     }
-    m.R = n_R ? sum_R / n_R : NAN;
-    int pick = np / 2;  // the nominal window unless another is nearer the mean
-    for (int k = 0; k < np; ++k)
-      if (std::isfinite(Rs[k]) && (!std::isfinite(Rs[pick]) || std::abs(Rs[k] - m.R) < std::abs(Rs[pick] - m.R)))
-        pick = k;
+    size_t pick = np / 2;  // the nominal window unless another is nearer the mean
+    m.R = mean_and_nearest(Rs, pick);
     corners = std::move(sets[pick]);
   } else {
     corners = chord_corners(s, r_ins, prm, window, tol, m.scale, m.R, m.key_points);

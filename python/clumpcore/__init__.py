@@ -6,7 +6,7 @@ turning them into corner-preserving clumps, clump libraries and virtual specimen
 DEM engine (``clumpcore.dem``).
 """
 from ._core import InputError, ComputeError  # noqa: F401
-from .image import Grain, GrainSet, read_grains, grains_from_mask, mask_of_outline
+from .image import Grain, GrainSet, read_grains, grains_from_mask, mask_of_outline, rotated_masks
 from .shape import Measurement, RoundnessParams, measure, measure_many, params
 from .clump import Clump, make_clump, clump_params, DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL
 from .library import ClumpLibrary
@@ -19,7 +19,7 @@ from . import dem
 __version__ = "0.2.0"
 
 __all__ = [
-    "Grain", "GrainSet", "read_grains", "grains_from_mask",
+    "Grain", "GrainSet", "read_grains", "grains_from_mask", "mask_of_outline", "rotated_masks",
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
     "Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_R_TOL", "DEFAULT_S_TOL", "ClumpLibrary",
     "RosinRammler", "TabulatedPSD", "fractions", "ShapeDistribution", "Specimen", "make_specimen", "PRESETS",

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Grain", "GrainSet", "read_grains", "grains_from_mask", "mask_of_outline", "IMAGE_SUFFIXES"]
+__all__ = ["Grain", "GrainSet", "read_grains", "grains_from_mask", "mask_of_outline", "rotated_masks", "IMAGE_SUFFIXES"]
 
 IMAGE_SUFFIXES = {".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg"}
 
@@ -156,6 +156,22 @@ def mask_of_outline(outline, pad: int = 60) -> np.ndarray:
     ys, xs = np.mgrid[0:h, 0:w]
     inside = _Path(o).contains_points(np.c_[xs.ravel() + lo[0], ys.ravel() + lo[1]])
     return inside.reshape(h, w).astype(np.uint8) * 255
+
+
+def rotated_masks(img, angles) -> list:
+    """The grain image ``img`` (2-D, nonzero = grain) rotated about its foreground centroid by
+    each of ``angles`` (degrees, counter-clockwise on screen; bilinear, thresholded at half), as
+    boolean masks on a canvas padded so that no angle pushes the grain over the border."""
+    import cv2
+
+    u8 = (np.asarray(img) > 0).astype(np.uint8) * 255
+    pad = int(np.ceil(np.hypot(*u8.shape) - min(u8.shape))) // 2 + 2   # room for any angle
+    u8 = cv2.copyMakeBorder(u8, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
+    h, w = u8.shape
+    ys, xs = np.nonzero(u8)
+    centre = (float(xs.mean()), float(ys.mean()))
+    return [cv2.warpAffine(u8, cv2.getRotationMatrix2D(centre, float(a), 1.0), (w, h), flags=cv2.INTER_LINEAR) > 127
+            for a in angles]
 
 
 def _read_image(path: str, kind: str, min_area: float, tolerance: float) -> GrainSet:
