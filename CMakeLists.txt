@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(clumpcore LANGUAGES CXX VERSION 0.2.0)
+project(clumpcore LANGUAGES CXX VERSION 0.3.0)
 option(CLUMPCORE_BUILD_PYTHON "build the pybind11 module clumpcore._core" ON)
 option(CLUMPCORE_BUILD_TESTS "build the native unit tests (ctest)" OFF)
 if(CLUMPCORE_BUILD_TESTS)

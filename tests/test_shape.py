@@ -103,11 +103,11 @@ def test_hard_corner_acceptance_gives_unit_weights():
     img = sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.5), 0.3), 240)
     g = cc.grains_from_mask(img > 0).grains[0]
     # one curvature window, so that R comes from the corners shown
-    hard = cc.measure(g, corner_softness=0, window_phases=1)
+    hard = cc.measure(g, corner_softness=0, window_phases=1, smoothing_phases=1)
     assert np.all(hard.corner_weights == 1)
     r = hard.corners[:, 2] / hard.r_ins
     assert hard.R == pytest.approx(r.mean(), rel=1e-12)       # Wadell's plain mean
-    soft = cc.measure(g, window_phases=1)
+    soft = cc.measure(g, window_phases=1, smoothing_phases=1)
     assert soft.R == pytest.approx(np.average(soft.corners[:, 2], weights=soft.corner_weights) / soft.r_ins,
                                    rel=1e-12)
 
@@ -120,7 +120,13 @@ def test_hard_corner_acceptance_gives_unit_weights():
                                      (dict(sphericity_tie_px=-0.1), "sphericity_tie_px"),
                                      (dict(window_phases=0), "window_phases"),
                                      (dict(window_spread=0.5), "window_spread"),
-                                     (dict(sphericity_tie_px=float("nan")), "sphericity_tie_px")])
+                                     (dict(sphericity_tie_px=float("nan")), "sphericity_tie_px"),
+                                     (dict(smoothing_phases=0), "smoothing_phases"),
+                                     (dict(smoothing_phases=1.5), "smoothing_phases"),
+                                     (dict(smoothing_spread=0.9), "smoothing_spread"),
+                                     (dict(run_hysteresis=1.0), "run_hysteresis"),
+                                     (dict(resolved_radius_px=-1), "resolved_radius_px"),
+                                     (dict(resolved_radius_px=float("inf")), "resolved_radius_px")])
 def test_bad_corner_parameters_are_named(bad, msg):
     with pytest.raises(ValueError, match=msg):
         cc.measure(sy.disc().outline(200) * 50, **bad)
@@ -130,13 +136,66 @@ def test_window_phases_average_R_over_the_windows():
     img = sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.4), 0.3), 220)
     g = cc.grains_from_mask(img > 0).grains[0]
     spread = 0.2
-    one = [cc.measure(g, curvature_window=50 * f, curvature_window_px=36 * f, window_phases=1)
-           for f in (1 - spread, 1.0, 1 + spread)]
-    three = cc.measure(g, window_phases=3, window_spread=spread)
+    one = [cc.measure(g, curvature_window=50 * f, curvature_window_px=36 * f, window_phases=1,
+                      smoothing_phases=1) for f in (1 - spread, 1.0, 1 + spread)]
+    three = cc.measure(g, window_phases=3, window_spread=spread, smoothing_phases=1)
     assert three.R == pytest.approx(np.mean([m.R for m in one]), rel=1e-12)
     # the corners shown are those of the window whose R is nearest the mean
     near = min(one, key=lambda m: abs(m.R - three.R))
     assert np.array_equal(three.corners, near.corners)
+
+
+
+def test_smoothing_phases_of_zero_spread_are_the_nominal_smoothing():
+    g = cc.grains_from_mask(sy.rasterize(rotated(sy.rounded_polygon(5, 1.0, 0.4), 0.3), 220) > 0).grains[0]
+    one, two = cc.measure(g, smoothing_phases=1), cc.measure(g, smoothing_phases=2, smoothing_spread=0)
+    assert two.R == pytest.approx(one.R, rel=1e-12) and np.array_equal(two.corners, one.corners)
+    # a real spread changes the fits, not the answer on an exact shape
+    assert cc.measure(g).R == pytest.approx(0.4 / 1.4, abs=0.03)
+
+
+@pytest.mark.parametrize("hy", [0.5, 0.7])
+def test_corners_of_different_radii(hy):
+    # Wadell's mean gives every corner the same weight. On the grown polygons every corner is
+    # alike, so a weighting that favours sharp corners cancels; here the corners differ (0 to
+    # 0.75 r_ins, drawn with a seed), so it would show. Measured: largest error 0.021 over these
+    # 16 cases (with corner_softness 1.0, the default before, 0.061).
+    rng = np.random.default_rng(2026 if hy == 0.5 else 2027)
+    errors = []
+    for k in range(4):
+        shp = sy.rectangle_with_corners(1.0, hy, rng.uniform(0, 0.75 * hy, 4), angle=0.2 + 0.7 * k)
+        for dpx in (200, 400):
+            g = cc.grains_from_mask(sy.rasterize(shp, dpx, offset=(0.17, 0.29)) > 0).grains[0]
+            errors.append(cc.measure(g).R - shp.R)
+    assert np.max(np.abs(errors)) <= 0.03, np.round(errors, 3)
+
+
+def test_rectangle_with_corners_is_exact():
+    shp = sy.rectangle_with_corners(1.0, 0.5, (0.0, 0.1, 0.3, 0.45), angle=0.4)
+    o = shp.outline(20000)
+    area = 0.5 * np.sum(o[:, 0] * np.roll(o[:, 1], -1) - np.roll(o[:, 0], -1) * o[:, 1])
+    assert area == pytest.approx(shp.area, rel=1e-6)
+    assert shp.R == pytest.approx(0.85 / 4 / 0.5) and shp.S == 0.5 and shp.r_ins == 0.5
+    with pytest.raises(ValueError, match="radii"):
+        sy.rectangle_with_corners(1.0, 0.5, (0.1, 0.2, 0.6, 0.1))
+
+
+def test_a_spike_below_the_pixel_scale_barely_counts():
+    # a sliver one pixel wide and five long on a side of a rounded square (a segmentation
+    # artefact): its fitted circle is 1-2 px, which the pixels cannot resolve. Counted fully it
+    # pulls R down by 0.05 (one corner of radius ~0 among four); faded by smoothstep(r / 4 px)
+    # it moves R by about 0.015.
+    shp = sy.rounded_polygon(4, 1.0, 0.3)
+    img = sy.rasterize(shp, 240)
+    ys, xs = np.nonzero(img)
+    for frac in (0.4, 0.5, 0.6):
+        im = img.copy()
+        row = int(ys.min() + frac * (ys.max() - ys.min()))
+        right = xs[ys == row].max()
+        im[row, right + 1:right + 6] = 1
+        g = cc.grains_from_mask(im > 0).grains[0]
+        assert cc.measure(g).R == pytest.approx(shp.R, abs=0.03)
+        assert cc.measure(g, resolved_radius_px=0).R < shp.R - 0.03
 
 
 # (an ellipse is left out: its curvature changes continuously, so where its "corners" end is
@@ -263,21 +322,17 @@ def test_rotating_a_real_grain_image_changes_S_little(grains_dir):
     assert np.ptp(Ss) <= 0.02
 
 
-# measured with the default parameters: 9 of the 10 grains >= 200 px (o1.png and barton_creek's
-# nine) spread <= 0.046, median 0.029; label 215 spreads 0.053 (a rough grain: 16 candidate
-# corners, several near Wadell's threshold; 0.085 with a single curvature window)
-ROTATION_KNOWN_MISS = {215}
-
-
 def test_rotating_real_grains_changes_R_and_S_little(grains_dir):
     gs = [g for g in cc.read_grains(grains_dir / "barton_creek_mask.png", min_area=2000).grains
           if 2 * math.sqrt(g.area_px / math.pi) >= 200]
     assert len(gs) >= 5
     ms = {g.label: _rotations(cc.mask_of_outline(g.outline)) for g in gs}
     spread = {k: np.ptp([m.R for m in v]) for k, v in ms.items()}
-    misses = {k for k, v in spread.items() if not v <= 0.05}
-    assert misses <= ROTATION_KNOWN_MISS, spread
-    assert np.median(list(spread.values())) <= 0.035, spread   # measured 0.031
+    # measured with the default parameters: all 10 grains >= 200 px (o1.png and these nine)
+    # spread <= 0.039, median 0.033 (label 215, 0.053 before the resolution weight: a 1-2 px
+    # sliver whose corner came and went, is now 0.035)
+    assert max(spread.values()) <= 0.05, spread
+    assert np.median(list(spread.values())) <= 0.04, spread
     # S: every grain, including 150, 191 and 270 whose S_box spreads 0.023-0.035
     s_spread = {k: np.ptp([m.S for m in v]) for k, v in ms.items()}
     assert max(s_spread.values()) <= 0.02, s_spread

@@ -69,9 +69,13 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("corner_split", &RoundnessParams::corner_split)
       .def_readwrite("corner_level", &RoundnessParams::corner_level)
       .def_readwrite("corner_softness", &RoundnessParams::corner_softness)
+      .def_readwrite("resolved_radius_px", &RoundnessParams::resolved_radius_px)
+      .def_readwrite("run_hysteresis", &RoundnessParams::run_hysteresis)
       .def_readwrite("sphericity_tie_px", &RoundnessParams::sphericity_tie_px)
       .def_readwrite("window_phases", &RoundnessParams::window_phases)
       .def_readwrite("window_spread", &RoundnessParams::window_spread)
+      .def_readwrite("smoothing_phases", &RoundnessParams::smoothing_phases)
+      .def_readwrite("smoothing_spread", &RoundnessParams::smoothing_spread)
       .def("check", &RoundnessParams::check);
   m.def(
       "measure",

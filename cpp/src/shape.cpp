@@ -40,8 +40,16 @@ void RoundnessParams::check() const {
   if (!(corner_level >= 0 && corner_level < 1)) bad("corner_level", corner_level, "must be in [0, 1)");
   if (!(corner_softness >= 0) || !std::isfinite(corner_softness))
     bad("corner_softness", corner_softness, "must be >= 0");
+  if (!(run_hysteresis >= 0 && run_hysteresis < 1))
+    bad("run_hysteresis", run_hysteresis, "must be in [0, 1)");
+  if (!(resolved_radius_px >= 0) || !std::isfinite(resolved_radius_px))
+    bad("resolved_radius_px", resolved_radius_px, "must be >= 0");
   if (window_phases < 1 || window_phases > 15) bad("window_phases", window_phases, "must be in [1, 15]");
   if (!(window_spread >= 0 && window_spread < 0.5)) bad("window_spread", window_spread, "must be in [0, 0.5)");
+  if (smoothing_phases < 1 || smoothing_phases > 15)
+    bad("smoothing_phases", smoothing_phases, "must be in [1, 15]");
+  if (!(smoothing_spread >= 0 && smoothing_spread < 0.9))
+    bad("smoothing_spread", smoothing_spread, "must be in [0, 0.9)");
   if (!(sphericity_tie_px >= 0) || !std::isfinite(sphericity_tie_px))
     bad("sphericity_tie_px", sphericity_tie_px, "must be >= 0");
 }
@@ -410,8 +418,10 @@ class CornerFinder {
 // with circles fitted on the finely smoothed outline (so their radii keep the detail).
 class CurvatureCorners {
  public:
-  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, double tol)
-      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(tol), n_(static_cast<int>(s.size())) {
+  // `scale`: standard units per input pixel
+  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, double scale)
+      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(prm.pixel_tolerance * scale),
+        scale_(scale), n_(static_cast<int>(s.size())) {
     // an outline that one circle fits within tolerance is a disc: a single corner, R = 1. Such
     // an outline lies inside the circle grown by the tolerance, which bounds its area: a grain
     // with more area cannot pass, and the whole-outline fit is skipped
@@ -427,27 +437,33 @@ class CurvatureCorners {
     }
   }
 
-  // the corners with the curvature measured over 2·half + 1 points
-  std::vector<Corner> find(int half) {
+  // the corners on the curvature k (r_ins·κ at each outline point; it may come from another
+  // smoothing of the same resampled outline: the points correspond one to one)
+  std::vector<Corner> find(const std::vector<double>& k) {
     if (is_disc_) return {disc_};
-    k_ = curvature_closed(s_, half);
-    for (double& v : k_) v *= r_ins_;
+    k_ = &k;
     std::vector<Corner> out;
-    if (*std::min_element(k_.begin(), k_.end()) > 1.0) return out;  // no flatter point to start at
-    int off = 0;  // start at a point that is not a corner part, so no run wraps
-    while (k_[off] > 1.0) ++off;
-    for (int i = 0; i < n_;) {
-      if (!(at(i + off) > 1.0)) { ++i; continue; }
+    if (*std::min_element(k.begin(), k.end()) > 1.0) return out;  // no flatter point to start at
+    // runs of corner points (k > 1) that only a shallow dip (to no lower than 1 - hysteresis)
+    // separates are taken as one run, which split() then cuts only where the dip is deep
+    // relative to its peaks: curvature noise on an arc near Wadell's threshold does not cut it
+    const double low = 1.0 - prm_.run_hysteresis;
+    const int off = static_cast<int>(std::min_element(k.begin(), k.end()) - k.begin());
+    for (int i = 1; i < n_;) {  // start after the flattest point, so no run wraps
+      if (!(at(i + off) > low)) { ++i; continue; }
       int j = i;
-      while (j < n_ && at(j + off) > 1.0) ++j;
-      split(i + off, j + off, out);
+      while (j < n_ && at(j + off) > low) ++j;
+      int a = i, b = j;
+      while (a < b && !(at(a + off) > 1.0)) ++a;
+      while (b > a && !(at(b - 1 + off) > 1.0)) --b;
+      if (b > a) split(a + off, b + off, out);
       i = j;
     }
     return out;
   }
 
  private:
-  double at(int i) const { return k_[((i % n_) + n_) % n_]; }
+  double at(int i) const { return (*k_)[((i % n_) + n_) % n_]; }
   const Vec2& pt(int i) const { return s_[((i % n_) + n_) % n_]; }
   double worst_residual(const Circle& c, int lo, int hi) const {
     double worst = 0;
@@ -530,8 +546,8 @@ class CurvatureCorners {
     out.circle = {c.c, r};
     out.first = ((lo % n_) + n_) % n_;
     out.last = (((hi - 1) % n_) + n_) % n_;
-    out.weight = w;
-    return true;
+    out.weight = prm_.resolved_radius_px > 0 ? w * smoothstep(r / scale_ / prm_.resolved_radius_px) : w;
+    return out.weight > 0;
   }
 
   const Polygon& s_;
@@ -540,8 +556,9 @@ class CurvatureCorners {
   double r_ins_;
   const RoundnessParams& prm_;
   double tol_;
+  double scale_;
   int n_;
-  std::vector<double> k_;
+  const std::vector<double>* k_ = nullptr;
   Corner disc_;
   bool is_disc_ = false;
 };
@@ -653,24 +670,43 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   const double tol = std::max(prm.max_dev, prm.max_dev_px * m.scale);
   std::vector<Corner> corners;
   if (prm.corner_method == "curvature") {
-    // R averaged over window_phases curvature windows spread evenly over +-window_spread of the
-    // nominal one: which corners pass, split or fade is decided anew at each, so the mean does
-    // not hang on one window's yes/no decisions. The corners kept are those of the window whose
-    // R is nearest the mean.
-    CurvatureCorners finder(s, r_ins, prm, prm.pixel_tolerance * m.scale);
-    const int np = prm.window_phases;
-    std::vector<std::vector<Corner>> sets(np);
-    std::vector<double> Rs(np, NAN);
-    for (int k = 0; k < np; ++k) {
-      const double f = np > 1 ? 1 + prm.window_spread * (2.0 * k / (np - 1) - 1) : 1.0;
-      const int half = std::max(static_cast<int>(std::lround(0.5 * f * prm.curvature_window / prm.spacing)),
-                                static_cast<int>(std::lround(0.5 * f * prm.curvature_window_px * m.scale / prm.spacing)));
-      sets[k] = finder.find(std::max(half, 1));
-      double sw = 0, swr = 0;
-      for (const Corner& c : sets[k]) sw += c.weight, swr += c.weight * c.circle.r;
-      if (sw > 0) Rs[k] = swr / sw / r_ins;
+    // R averaged over a grid of smoothing_phases LOESS windows (spread evenly over
+    // 1 +- smoothing_spread of the nominal one) by window_phases curvature windows (over
+    // 1 +- window_spread): which corners pass, split or fade, and the arcs their circles are
+    // fitted on, are decided anew at each, so the mean does not hang on one scale's yes/no
+    // decisions. The corners kept are those of the pair whose R is nearest the mean (the
+    // nominal pair unless another is strictly nearer).
+    const Polygon resampled = resample_uniform(q, n);
+    const int nl = prm.smoothing_phases, np = prm.window_phases;
+    auto spread = [](int k, int count, double width) {
+      return count > 1 ? 1 + width * (2.0 * k / (count - 1) - 1) : 1.0;
+    };
+    std::vector<std::vector<Corner>> sets(static_cast<size_t>(nl) * np);
+    std::vector<double> Rs(sets.size(), NAN);
+    std::vector<std::vector<double>> curv(np);  // r_ins * curvature, per window
+    for (int l = 0; l < nl; ++l) {
+      const double fl = spread(l, nl, prm.smoothing_spread);
+      const bool nominal = fl == 1.0;
+      const Polygon sl = nominal ? Polygon() :
+          loess_closed(resampled, prm.loess_span * fl,
+                       static_cast<int>(std::lround(fl * prm.min_window_px * m.scale / prm.spacing)));
+      CurvatureCorners finder(nominal ? s : sl, r_ins, prm, m.scale);
+      for (int k = 0; k < np; ++k) {
+        const double f = spread(k, np, prm.window_spread);
+        const int half = std::max(static_cast<int>(std::lround(0.5 * f * prm.curvature_window / prm.spacing)),
+                                  static_cast<int>(std::lround(0.5 * f * prm.curvature_window_px * m.scale / prm.spacing)));
+        const size_t at = static_cast<size_t>(l) * np + k;
+        if (l == 0) {
+          curv[k] = curvature_closed(s, std::max(half, 1));
+          for (double& v : curv[k]) v *= r_ins;
+        }
+        sets[at] = finder.find(curv[k]);
+        double sw = 0, swr = 0;
+        for (const Corner& c : sets[at]) sw += c.weight, swr += c.weight * c.circle.r;
+        if (sw > 0) Rs[at] = swr / sw / r_ins;
+      }
     }
-    size_t pick = np / 2;  // the nominal window unless another is nearer the mean
+    size_t pick = static_cast<size_t>(nl / 2) * np + np / 2;
     m.R = mean_and_nearest(Rs, pick);
     corners = std::move(sets[pick]);
   } else {

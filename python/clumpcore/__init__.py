@@ -16,7 +16,7 @@ from .specimen import Specimen, make_specimen, PRESETS
 from . import synthetic
 from . import dem
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask", "mask_of_outline", "rotated_masks",

@@ -40,6 +40,10 @@ class RoundnessParams:
     sphericity_tie_px: float
     window_phases: int
     window_spread: float
+    smoothing_phases: int
+    smoothing_spread: float
+    resolved_radius_px: float
+    run_hysteresis: float
     def __init__(self) -> None: ...
     def check(self) -> None: ...
 

@@ -29,7 +29,8 @@ _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_d
                 "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
                 "min_corner_points", "phases", "corner_method", "curvature_window",
                 "curvature_window_px", "corner_split", "corner_level", "corner_softness",
-                "sphericity_tie_px", "window_phases", "window_spread")
+                "resolved_radius_px", "run_hysteresis", "sphericity_tie_px", "window_phases", "window_spread",
+                "smoothing_phases", "smoothing_spread")
 
 
 def params(**kw) -> RoundnessParams:
@@ -38,7 +39,7 @@ def params(**kw) -> RoundnessParams:
     for k, v in kw.items():
         if k not in _PARAM_NAMES:
             raise ValueError(f"unknown roundness parameter {k!r}; known: {', '.join(_PARAM_NAMES)}")
-        if k in ("min_corner_points", "phases", "window_phases"):
+        if k in ("min_corner_points", "phases", "window_phases", "smoothing_phases"):
             if float(v) != int(v):
                 raise ValueError(f"roundness parameter {k} must be an integer, got {v!r}")
             v = int(v)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle",
+    "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle", "rectangle_with_corners",
     "rasterize", "example_grains",
 ]
 
@@ -108,6 +108,39 @@ def rounded_rectangle(hx: float = 1.0, hy: float = 0.5, rc: float = 0.2,
     return AnalyticShape(f"rounded rectangle {hy / hx:.2f}", lambda x, y: core(x, y) - rc,
                          np.hypot(hx, hy) + rc, rc / (hy + rc), (hy + rc) / (hx + rc),
                          hy + rc, area)
+
+
+def rectangle_with_corners(hx: float = 1.0, hy: float = 0.5, radii=(0.1, 0.2, 0.3, 0.4),
+                           angle: float = 0.0) -> AnalyticShape:
+    """Rectangle of half-sides hx >= hy whose four corners are rounded with their own radii
+    (counter-clockwise from the +x, +y corner; 0 leaves a corner sharp; each at most hy).
+    Wadell's R is exact: mean(radii) / hy, with the inscribed circle of radius hy; S = hy / hx.
+    Unlike the grown polygons, the corners differ, so a corner weighting that favours sharp or
+    blunt corners shows here and cancels there."""
+    radii = [float(r) for r in radii]
+    if hy > hx:
+        hx, hy = hy, hx
+    if len(radii) != 4 or not all(0 <= r <= hy for r in radii):
+        raise ValueError(f"radii must be 4 values in [0, hy = {hy}], got {radii}")
+    c, s = np.cos(angle), np.sin(angle)
+    signs = ((1, 1), (-1, 1), (-1, -1), (1, -1))
+
+    def rounded_box(u, v, r):  # distance to the rectangle with every corner of radius r
+        qx, qy = np.abs(u) - (hx - r), np.abs(v) - (hy - r)
+        return np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0) - r
+
+    def sdf(x, y):  # not a true distance, but its sign is exact: the union of the quadrants
+        u, v = c * x + s * y, -s * x + c * y
+        out = np.full(np.shape(u), np.inf)
+        for r, (sx, sy) in zip(radii, signs):
+            # each quadrant closed, so that the pieces meet along the axes
+            piece = np.maximum(np.maximum(rounded_box(u, v, r), -sx * u - 1e-12), -sy * v - 1e-12)
+            out = np.minimum(out, piece)
+        return out
+
+    area = 4 * hx * hy - (1 - np.pi / 4) * sum(r * r for r in radii)
+    return AnalyticShape("rectangle with corners " + "/".join(f"{r / hy:.2f}" for r in radii), sdf,
+                         np.hypot(hx, hy), float(np.mean(radii)) / hy, hy / hx, hy, area)
 
 
 def rasterize(shape: AnalyticShape, diameter_px: float, margin: int = 4,

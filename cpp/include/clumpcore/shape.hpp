@@ -34,13 +34,31 @@ struct RoundnessParams {
   std::string corner_method = "curvature";
   double curvature_window = 50.0;    // full width of the curvature window, standard units
   double curvature_window_px = 36.0; // ... but at least this many input pixels
-  int window_phases = 3;        // R is averaged over this many curvature windows, spread evenly
-  double window_spread = 0.16;  // ... over (1 +- window_spread) times the window
+  // R is the mean over a grid of window_phases curvature windows, spread evenly over
+  // (1 +- window_spread) times the window, by smoothing_phases LOESS windows for the fits,
+  // spread over (1 +- smoothing_spread) times loess_span and min_window_px (which corners exist
+  // is decided on the nominal smoothing; 1 phase: the nominal alone)
+  int window_phases = 3;
+  double window_spread = 0.16;
+  int smoothing_phases = 2;
+  double smoothing_spread = 0.3;
   double corner_split = 0.6;    // a dip below this fraction of both neighbouring peaks splits
   double corner_level = 0.5;    // fitted points: curvature >= this fraction of the peak
-  // a corner whose peak curvature is k/r_ins counts with weight smoothstep((k - 1) / softness)
-  // in the mean radius (0: every corner sharper than the inscribed circle counts fully)
-  double corner_softness = 1.0;
+  // corner points are those with k = r_ins·κ > 1; runs that only a dip to no lower than
+  // 1 - run_hysteresis separates are one run (which corner_split may still cut), so curvature
+  // noise on an arc near Wadell's threshold does not cut it in two
+  double run_hysteresis = 0.3;
+  // a corner whose peak is k counts with weight smoothstep((k - 1) / softness) in the mean
+  // radius (0: every corner sharper than the inscribed circle counts fully). A wider fade is
+  // steadier under rotation but under-weights the gentle corners of a grain whose corners
+  // differ (corners of 0.7 r_ins beside sharp ones: -0.02 at 0.7, -0.095 at 1.0)
+  double corner_softness = 0.7;
+  // a corner circle only a few input pixels across is at the image's resolution: the mask's
+  // half-pixel quantisation decides its radius and whether it is found at all. Its weight is
+  // multiplied by smoothstep(r_px / resolved_radius_px), so such corners count less than the
+  // resolved ones (when every corner is that small the factors cancel in the mean).
+  // 0: no resolution weight. "curvature" only.
+  double resolved_radius_px = 4.0;
   // Krumbein–Sloss S is taken on the smoothed outline (free of the pixel staircase) and
   // averages the bounding rectangles whose area exceeds the minimum by less than a strip this
   // many input pixels wide around it (weight exp(-excess / strip)), because pixel noise decides
