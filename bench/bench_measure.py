@@ -22,6 +22,25 @@ SHAPES = [sy.disc(), sy.rounded_polygon(4, 1, 0.3, 0.3), sy.rounded_polygon(3, 1
           sy.rounded_rectangle(1, 0.5, 0.25, 0.4), sy.rounded_polygon(6, 1, 0.15, 0.1),
           sy.ellipse(1, 0.6)]
 
+# rectangles whose four corners have their own radii (0 to 0.75 r_ins, seeded): Wadell's mean
+# weighs every corner alike, so a weighting that favours sharp corners shows here (on SHAPES
+# every corner of a grain is alike and such a weighting cancels)
+_rng = np.random.default_rng(7)
+UNEQUAL = [sy.rectangle_with_corners(1.0, hy, _rng.uniform(0, 0.75 * hy, 4), angle=0.3 + 0.5 * k)
+           for hy in (0.5, 0.7) for k in range(4)]
+# the corner settings of version 0.2 (the baseline, measured in the same run)
+V02 = dict(corner_softness=1.0, run_hysteresis=0.0, smoothing_phases=1, resolved_radius_px=0.0)
+
+
+def unequal_section(dpx=256):
+    gs = [cc.grains_from_mask(sy.rasterize(s, dpx, offset=(0.17, 0.29)) > 0).grains[0] for s in UNEQUAL]
+    out = {"shapes": len(gs), "d_px": dpx}
+    for name, kw in (("default", {}), ("v0.2_corner_settings", V02)):
+        e = np.abs([cc.measure(g, **kw).R - s.R for g, s in zip(gs, UNEQUAL)])
+        out[name] = {"R_abs_err_median": float(np.median(e)), "R_abs_err_max": float(np.max(e)),
+                     "within_0.03": int(np.sum(e <= 0.03))}
+    return out
+
 
 def grains_at(dpx):
     return [cc.grains_from_mask(sy.rasterize(s, dpx) > 0).grains[0] for s in SHAPES]
@@ -93,6 +112,7 @@ def main():
         res["sizes"][dpx] = {"ms_per_grain_1thread": 1e3 * t1, "ms_per_grain_all_cores": 1e3 * tn,
                              "speedup_all_cores": t1 / tn, "R_abs_err_median": float(np.median(errs)),
                              "R_abs_err_max": float(np.max(errs))}
+    res["unequal_corners"] = unequal_section()
     real = os.path.join(a.data, "barton_creek_mask.png")
     if os.path.exists(real):
         gs = sorted(cc.read_grains(real, min_area=2000).grains, key=lambda g: -g.area_px)[:40]
@@ -104,9 +124,9 @@ def main():
         with tempfile.TemporaryDirectory() as d:
             import cv2
             paths = []
-            for i, s in enumerate(SHAPES):
+            for i, s in enumerate(SHAPES + UNEQUAL):
                 p = os.path.join(d, f"g{i}.png")
-                cv2.imwrite(p, sy.rasterize(s, 256) * 255)
+                cv2.imwrite(p, sy.rasterize(s, 256, offset=(0.0, 0.0) if i < len(SHAPES) else (0.17, 0.29)) * 255)
                 paths.append(p)
             r = subprocess.run([a.peer, "-c", PEER, json.dumps(paths)], capture_output=True, text=True)
             if r.returncode != 0:
@@ -118,6 +138,14 @@ def main():
                 rows = [{"shape": s.name, "R_exact": s.R, "R_clumpcore": m.R, "R_partimorph": x["R"],
                          "S_exact": s.S, "S_clumpcore": m.S, "S_partimorph_aspect": x["S_aspect"]}
                         for s, m, x in zip(SHAPES, ours, peer)]
+                uneq = [(abs(m.R - s.R), abs(x["R"] - s.R))
+                        for s, m, x in zip(UNEQUAL, ours[len(SHAPES):], peer[len(SHAPES):])]
+                res["unequal_corners"]["partimorph_same_images"] = {
+                    "R_abs_err_median_clumpcore": float(np.median([u[0] for u in uneq])),
+                    "R_abs_err_max_clumpcore": float(np.max([u[0] for u in uneq])),
+                    "R_abs_err_median_partimorph": float(np.median([u[1] for u in uneq])),
+                    "R_abs_err_max_partimorph": float(np.max([u[1] for u in uneq]))}
+                peer = peer[:len(SHAPES)]
                 ok = [r for r in rows if np.isfinite(r["R_exact"])]
                 res["peer"] = {"tool": "partimorph", "grains_256px": rows,
                                "R_abs_err_median_clumpcore": float(np.median([abs(r["R_clumpcore"] - r["R_exact"]) for r in ok])),

@@ -663,20 +663,21 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   for (size_t i = 0; i < p.size(); ++i) q[i] = (p[i] - m.centroid) * m.scale;
   const int n = std::max(64, static_cast<int>(std::lround(perimeter(q) / prm.spacing)));
   const int min_win = static_cast<int>(std::lround(prm.min_window_px * m.scale / prm.spacing));
-  const Polygon s = loess_closed(resample_uniform(q, n), prm.loess_span, min_win);
+  const Polygon resampled = resample_uniform(q, n);
+  const Polygon s = loess_closed(resampled, prm.loess_span, min_win);
   // a corner narrower than half the smoothing window is an artefact of the smoothing
   const int window = std::max(static_cast<int>(std::lround(prm.loess_span * n)), min_win);
   const double r_ins = m.mic.r * m.scale;
   const double tol = std::max(prm.max_dev, prm.max_dev_px * m.scale);
   std::vector<Corner> corners;
   if (prm.corner_method == "curvature") {
-    // R averaged over a grid of smoothing_phases LOESS windows (spread evenly over
-    // 1 +- smoothing_spread of the nominal one) by window_phases curvature windows (over
-    // 1 +- window_spread): which corners pass, split or fade, and the arcs their circles are
-    // fitted on, are decided anew at each, so the mean does not hang on one scale's yes/no
-    // decisions. The corners kept are those of the pair whose R is nearest the mean (the
-    // nominal pair unless another is strictly nearer).
-    const Polygon resampled = resample_uniform(q, n);
+    // R averaged over a grid of window_phases curvature windows (spread evenly over
+    // 1 +- window_spread of the nominal one) by smoothing_phases fit smoothings (LOESS windows
+    // over 1 +- smoothing_spread). Each curvature window decides anew which corners pass, split
+    // or fade (on the nominal smoothing, shared by all fit smoothings); each fit smoothing
+    // decides anew the arc a circle is fitted to and where peeling stops. So the mean does not
+    // hang on one scale's yes/no decisions. The corners kept are those of the pair whose R is
+    // nearest the mean (the middle pair unless another is strictly nearer).
     const int nl = prm.smoothing_phases, np = prm.window_phases;
     auto spread = [](int k, int count, double width) {
       return count > 1 ? 1 + width * (2.0 * k / (count - 1) - 1) : 1.0;

@@ -60,8 +60,38 @@ TEST_CASE("a rounded square measures R = rc / r_ins") {
   CHECK(m.corners.size() == 4);
 }
 
+TEST_CASE("corners of different radii count alike in the mean") {
+  // square of half side 60 (r_ins = 60) whose corners have radii 0, 15, 30 and 42 (up to 0.7
+  // r_ins): Wadell's R = mean / r_ins = 0.3625. A weighting that favours sharp corners would
+  // show here (version 0.2's corner settings read 0.320; these 0.362)
+  const double h = 60, radii[4] = {0, 15, 30, 42};
+  Polygon p;
+  for (int k = 0; k < 4; ++k) {
+    const double th0 = k * M_PI / 2, r = radii[k];
+    const Vec2 sgn(k == 0 || k == 3 ? 1 : -1, k < 2 ? 1 : -1);
+    const Vec2 c = sgn * (h - r);
+    if (r == 0) {
+      p.push_back(c);
+      continue;
+    }
+    for (int i = 0; i <= 60; ++i) {
+      const double t = th0 + (M_PI / 2) * i / 60.0;
+      p.push_back(c + r * Vec2(std::cos(t), std::sin(t)));
+    }
+  }
+  const Measurement m = measure(p);
+  CHECK(m.mic.r == doctest::Approx(h).epsilon(1e-9));
+  CHECK(std::abs(m.R - 21.75 / 60) <= 0.03);
+}
+
 TEST_CASE("bad parameters are named") {
   RoundnessParams p;
   p.loess_span = -1;
   CHECK_THROWS_WITH_AS(p.check(), doctest::Contains("loess_span"), InputError);
+  RoundnessParams q;
+  q.run_hysteresis = 1.0;
+  CHECK_THROWS_WITH_AS(q.check(), doctest::Contains("run_hysteresis"), InputError);
+  RoundnessParams r;
+  r.smoothing_phases = 0;
+  CHECK_THROWS_WITH_AS(r.check(), doctest::Contains("smoothing_phases"), InputError);
 }
