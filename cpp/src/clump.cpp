@@ -365,8 +365,14 @@ void deviation(const Polygon& grain, const BoundaryDistance& gdist, const std::v
     d = std::max(d, 0.0);
     mx = std::max(mx, d), sum += d, ++cnt;
   }
+  // the distance is 1-Lipschitz: the previous point's distance plus the step bounds this one's,
+  // which prunes the grid search (the bound never falls below the true distance, so the result
+  // is the same)
+  Vec2 prev(0, 0);
+  double prev_d = INFINITY;
   for (const Vec2& p : union_boundary_points(cs, h)) {
-    const double d = gdist(p);
+    const double d = gdist(p, (prev_d + (p - prev).norm()) * (1 + 1e-12));
+    prev = p, prev_d = d;
     mx = std::max(mx, d), sum += d, ++cnt;
   }
   hausdorff = mx;
