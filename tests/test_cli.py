@@ -33,3 +33,21 @@ def test_demo(tmp_path):
     errs = [abs(float(r["R"]) - float(r["R_exact"])) for r in rows if r["R_exact"] != "nan"]
     assert len(rows) == 8 and max(errs) < 0.03
     assert np.all([(tmp_path / f"example_{i:02d}.png").exists() for i in range(8)])
+
+
+def test_any_roundness_parameter_from_the_command_line(tmp_path, capsys):
+    img = sy.rasterize(sy.rounded_polygon(4, 1, 0.3), 150, margin=8) * 255
+    cv2.imwrite(str(tmp_path / "g.png"), img)
+    out = {}
+    for name, extra in (("default", []), ("chords", ["--param", "corner_method=chords", "--param", "phases=2"])):
+        assert cli.main(["measure", str(tmp_path / "g.png"), "--csv", str(tmp_path / f"{name}.csv")] + extra) == 0
+        with open(tmp_path / f"{name}.csv") as f:
+            out[name] = float(next(csv.DictReader(f))["R"])
+    assert out["default"] != out["chords"] and abs(out["chords"] - 0.3 / 1.3) < 0.03
+    # clump: its --max-dev is the clump's, the roundness one goes through --param
+    assert cli.main(["clump", str(tmp_path / "g.png"), "--max-dev", "0.05", "--param", "window_phases=1"]) == 0
+    capsys.readouterr()
+    for bad in (["--param", "nosuch=1"], ["--param", "corner_softness"], ["--param", "window_phases=1.5"]):
+        assert cli.main(["measure", str(tmp_path / "g.png")] + bad) == 2
+        err = capsys.readouterr().err
+        assert "error" in err and "Traceback" not in err

@@ -35,7 +35,22 @@ def _params_from_args(a):
         v = getattr(a, name, None)
         if v is not None:
             kw[name] = v
+    kw.update(_param_overrides(a))
     return params(**kw)
+
+
+def _param_overrides(a) -> dict:
+    """The --param NAME=VALUE items as keyword arguments of clumpcore.params()."""
+    kw = {}
+    for item in getattr(a, "param", None) or []:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            raise ValueError(f"--param takes NAME=VALUE, got {item!r}")
+        try:
+            kw[name.strip()] = float(value)
+        except ValueError:
+            kw[name.strip()] = value.strip()   # corner_method
+    return kw
 
 
 def _add_param_args(p):
@@ -45,6 +60,8 @@ def _add_param_args(p):
     g.add_argument("--max-dev", dest="max_dev", type=float)
     g.add_argument("--max-dev-px", dest="max_dev_px", type=float)
     g.add_argument("--inside-factor", dest="inside_factor", type=float)
+    g.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="any roundness parameter (README table), e.g. --param corner_softness=0; repeatable")
 
 
 def _read_inputs(a, what: str):
@@ -173,9 +190,12 @@ def cmd_clump(a) -> int:
     from .clump import make_clump
     from .plots import plot_clump
 
+    from .shape import params
+
+    rp = params(**_param_overrides(a))   # (--max-dev here is the clump's, not the roundness one)
     gs = _read_inputs(a, "clump")
     for i, g in enumerate(gs.grains):
-        c = make_clump(g, ar=a.ar, max_dev=a.max_dev or None)
+        c = make_clump(g, ar=a.ar, max_dev=a.max_dev or None, roundness=rp)
         print(json.dumps({"source": g.source, "label": g.label, "n_c": c.n_c, "n_corner": c.n_corner,
                           "ar": round(c.ar, 5), "hausdorff": round(c.hausdorff, 5),
                           "R_grain": c.R_grain, "S_grain": c.S_grain, "R": c.R, "S": c.S}))
@@ -198,6 +218,7 @@ def default_data_dir():
 
 def cmd_library(a) -> int:
     from .library import ClumpLibrary
+    from .shape import params
     from .plots import plot_library_gallery, plot_library_histograms, plot_library_map
 
     if a.action == "build":
@@ -210,7 +231,8 @@ def cmd_library(a) -> int:
             print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
                   f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
-                                 seed=a.seed, ar=a.ar, chunk=a.chunk)
+                                 seed=a.seed, ar=a.ar, chunk=a.chunk,
+                                 roundness=params(**_param_overrides(a)))
         print(json.dumps({"path": a.path, "clumps": len(lib), "rejected": len(lib.rejected()),
                           "coverage_R0.1-0.9_S0.2-1.0": round(lib.coverage(), 4),
                           "bytes": os.path.getsize(a.path)}))
@@ -281,6 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plot", help="picture path (one grain) or prefix (several)")
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
+    c.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="any roundness parameter (README table); repeatable")
     c.set_defaults(func=cmd_clump)
     lb = sub.add_parser("library", help="build, inspect or draw a clump library (HDF5)")
     lsub = lb.add_subparsers(dest="action", required=True)
@@ -292,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--ar", type=float, default=0.995)
     b.add_argument("--chunk", type=int, default=64)
+    b.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="any roundness parameter (README table); repeatable")
     b.add_argument("--default", action="store_true",
                    help="the default library: 50,000 uniform + 50,000 targeted synthetic grains (seed 0) "
                         "plus the real grains of ../shared/data/grains when present")
