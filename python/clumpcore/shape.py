@@ -5,10 +5,11 @@ a :class:`Measurement` and runs batches on all cores with a progress bar.
 
 Resolution independence: the outline is scaled to a standard equal-area diameter
 (``std_diameter`` = 256 units) and resampled at unit spacing before smoothing, so smoothing
-spans and tolerances mean the same fraction of the grain at any image resolution. Two lower
-bounds are kept in input pixels, because pixel noise does not scale with the grain: the LOESS
-window is at least ``min_window_px`` pixels and the discretisation tolerance at least
-``max_dev_px`` pixels.
+spans and tolerances mean the same fraction of the grain at any image resolution. Some bounds
+are kept in input pixels, because pixel noise does not scale with the grain: the LOESS window is
+at least ``min_window_px`` pixels, the curvature window at least ``curvature_window_px``, the
+discretisation tolerance at least ``max_dev_px``, the fit tolerance has ``pixel_tolerance`` added,
+and corner circles smaller than ``resolved_radius_px`` count with a fading weight.
 """
 from __future__ import annotations
 
