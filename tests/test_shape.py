@@ -264,8 +264,22 @@ def test_bad_parameters_are_named():
         cc.params(nonsense=1)
 
 
+def test_a_sliver_is_refused_quickly():
+    # a 1000 x 0.001 sliver: perimeter 1450 d (the limit is 200 d). Resampling it for roundness
+    # would take about 20 s, a thinner one minutes and gigabytes (the fuzz test below found
+    # one); it is refused instead
+    for w in (1e-3, 1e-7):
+        with pytest.raises(ValueError, match="sliver"):
+            cc.measure(np.array([[0, 0], [1000, 0], [1000, w], [0, 2 * w]], float))
+    # a 10,000:1 needle (perimeter 180 d) is still measured (S from the smoothed outline, whose
+    # 12-px window rounds a 0.1-px-wide needle: 2e-4; S_box is exact)
+    m = cc.measure(np.array([[0, 0], [1000, 0], [1000, 0.1], [0, 0.1]], float))
+    assert m.S_box == pytest.approx(1e-4, rel=1e-6) and 0 < m.S < 1e-3
+
+
 @settings(max_examples=150, deadline=None)
 @example([(0.0, 2.7305787887122264e-71), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0)])  # once tripped CGAL
+@example([(0.0, 0.0), (1000.0, 0.0), (1000.0, 1e-5), (0.0, 2e-5)])  # a sliver: minutes, gigabytes
 @given(st.lists(st.tuples(st.one_of(st.floats(-1e3, 1e3), st.sampled_from([math.nan, math.inf])),
                           st.floats(-1e3, 1e3)),
                 min_size=0, max_size=40))

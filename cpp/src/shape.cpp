@@ -628,6 +628,17 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   m.centroid = mo.centroid;
   m.perimeter = perimeter(p);
   m.d = 2 * std::sqrt(m.area / M_PI);
+  // The roundness steps resample the outline at 1/std_diameter of d, so their cost grows with
+  // perimeter / d. A circle has pi, a 1000:1 needle about 56, a 10,000:1 sliver 180; beyond
+  // kMaxPerimeterRatio the outline is a sliver or a tangle, not a grain, and would take minutes
+  // and gigabytes.
+  constexpr double kMaxPerimeterRatio = 200;
+  if (!(m.perimeter <= kMaxPerimeterRatio * m.d)) {
+    std::ostringstream msg;
+    msg << "outline perimeter is " << m.perimeter / m.d << " times its equal-area diameter (more than "
+        << kMaxPerimeterRatio << "): a sliver or a tangle, not a grain outline";
+    throw InputError(msg.str());
+  }
 
   // bounding shapes and sphericities
   const Polygon hull = convex_hull(p);
