@@ -277,7 +277,7 @@ def test_a_sliver_is_refused_quickly():
     assert m.S_box == pytest.approx(1e-4, rel=1e-6) and 0 < m.S < 1e-3
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, derandomize=True)  # the same examples in every CI run
 @example([(0.0, 2.7305787887122264e-71), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0)])  # once tripped CGAL
 @example([(0.0, 0.0), (1000.0, 0.0), (1000.0, 1e-5), (0.0, 2e-5)])  # a sliver: minutes, gigabytes
 @given(st.lists(st.tuples(st.one_of(st.floats(-1e3, 1e3), st.sampled_from([math.nan, math.inf])),
@@ -296,7 +296,7 @@ def test_fuzz_outline_entry_point(pts):
     assert m.r_ins > 0
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(st.integers(0, 10_000))
 def test_fuzz_random_star_polygons_measure(seed):
     rng = np.random.default_rng(seed)
