@@ -698,7 +698,7 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
     std::vector<std::vector<double>> curv(np);  // r_ins * curvature, per window
     for (int l = 0; l < nl; ++l) {
       const double fl = spread(l, nl, prm.smoothing_spread);
-      const bool nominal = fl == 1.0;
+      const bool nominal = 2 * l == nl - 1;  // the middle of an odd count: fl is exactly 1
       const Polygon sl = nominal ? Polygon() :
           loess_closed(resampled, prm.loess_span * fl,
                        static_cast<int>(std::lround(fl * prm.min_window_px * m.scale / prm.spacing)));

@@ -189,7 +189,6 @@ def cmd_clump(a) -> int:
     """Clump every grain of the inputs; one JSON line per clump, pictures on request."""
     from .clump import make_clump
     from .plots import plot_clump
-
     from .shape import params
 
     rp = params(**_param_overrides(a))   # (--max-dev here is the clump's, not the roundness one)
