@@ -8,6 +8,7 @@ import os
 import sys
 
 import numpy as np
+from .specimen import PRESETS
 
 __all__ = ["main"]
 
@@ -249,12 +250,55 @@ def cmd_library(a) -> int:
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
                                  seed=a.seed, ar=a.ar, chunk=a.chunk,
                                  roundness=params(**_param_overrides(a)))
+        if a.default:
+            from .shear.run import extend_for_presets
+
+            lib.close()
+            extend_for_presets(a.path)
+            lib = ClumpLibrary.open(a.path)
         print(json.dumps({"path": a.path, "clumps": len(lib), "rejected": len(lib.rejected()),
                           "coverage_R0.1-0.9_S0.2-1.0": round(lib.coverage(), 4),
                           "bytes": os.path.getsize(a.path)}))
         return 0
+    if a.action == "extend":
+        from .shear.run import extend_for_presets
+        from .specimen import preset
+
+        if a.out and a.out != a.path:
+            import shutil
+
+            shutil.copyfile(a.path, a.out + ".tmp-copy")
+            os.replace(a.out + ".tmp-copy", a.out)
+        target = a.out or a.path
+        rep = {}
+        for name in a.preset or [n for n in PRESETS if not PRESETS[n].get("discs")]:
+            _, shape, _ = preset(name)
+            if shape is None:
+                raise ValueError(f"preset {name} is made of discs; it needs no library")
+            rep[name] = ClumpLibrary.extend(target, shape, per_cell=a.per_cell, seed=a.seed, name=name,
+                                            max_grains=a.max_grains)
+        print(json.dumps({"path": target, **{k: {"clumps_added": v["clumps_added"],
+                                                  "empty_mass": [round(v["before"]["empty_mass"], 4),
+                                                                 round(v["after"]["empty_mass"], 4)],
+                                                  "mean_shift": [round(v["before"]["mean_shift"], 4),
+                                                                 round(v["after"]["mean_shift"], 4)]}
+                                              for k, v in rep.items()}}))
+        return 0
     lib = ClumpLibrary.open(a.path)
     if a.action == "info":
+        if a.preset:
+            from .sampling import supply
+            from .specimen import preset
+
+            out = {}
+            for name in a.preset:
+                _, shape, _ = preset(name)
+                if shape is not None:
+                    out[name] = {k: (round(v, 4) if isinstance(v, float) else
+                                     [round(x, 4) for x in v] if isinstance(v, list) else v)
+                                 for k, v in supply(lib.counts(), shape).items()}
+            print(json.dumps({"path": a.path, "supply": out}))
+            return 0
         n_c = lib.n_c
         print(json.dumps({"path": a.path, "clumps": len(lib), "locations": int((lib.counts() > 0).sum()),
                           "coverage_R0.1-0.9_S0.2-1.0": round(lib.coverage(), 4),
@@ -328,6 +372,22 @@ def cmd_shear(a) -> int:
     return 0
 
 
+def cmd_study(a) -> int:
+    """The paper's parametric studies (resumable)."""
+    from .study import run_study
+
+    over = {}
+    for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm"):
+        if getattr(a, name, None) is not None:
+            over[name] = getattr(a, name)
+    s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
+                  overrides=over)
+    print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
+                      "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
+                                    for q in ("n", "phi_p", "psi_p")} for k, v in s["soils"].items()}}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clumpcore", description="soil grain images to DEM clumps")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -368,13 +428,23 @@ def build_parser() -> argparse.ArgumentParser:
                         "plus the real grains of ../shared/data/grains when present")
     i = lsub.add_parser("info")
     i.add_argument("path")
+    i.add_argument("--preset", action="append", choices=list(PRESETS),
+                   help="report how well the library supplies this soil's R-S distribution (repeatable)")
+    ex = lsub.add_parser("extend", help="add grains aimed at the R-S locations a soil needs but finds empty")
+    ex.add_argument("path")
+    ex.add_argument("--preset", action="append", choices=list(PRESETS),
+                    help="soil to extend for (repeatable; default: every non-disc preset)")
+    ex.add_argument("--out", help="write the extended library here (default: replace PATH atomically)")
+    ex.add_argument("--per-cell", type=int, default=3, help="clumps wanted at every location the soil needs")
+    ex.add_argument("--max-grains", type=int, default=20_000, help="at most this many new grains per soil")
+    ex.add_argument("--seed", type=int, default=0)
     pl = lsub.add_parser("plot")
     pl.add_argument("path")
     pl.add_argument("--out", default="out/library")
     lb.set_defaults(func=cmd_library)
     sp = sub.add_parser("specimen", help="draw a virtual specimen from a library")
     sp.add_argument("library", nargs="?", help="clump library (not needed for discs)")
-    sp.add_argument("--preset", choices=["IB", "30A", "CG", "LB", "IIA", "GB", "WGLB"])
+    sp.add_argument("--preset", choices=list(PRESETS))
     sp.add_argument("--D", type=float, help="Rosin-Rammler D (mm)")
     sp.add_argument("--lam", type=float, help="Rosin-Rammler lambda")
     sp.add_argument("--mean", type=float, nargs=2, metavar=("R", "S"))
@@ -388,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--plot")
     sp.set_defaults(func=cmd_specimen)
     sh = sub.add_parser("shear", help="a 2D DEM direct shear test: rain, consolidate, shear; phi_p and psi_p")
-    sh.add_argument("--preset", default="IB", help="soil preset (IB, 30A, CG, LB, IIA, GB, WGLB, ...)")
+    sh.add_argument("--preset", default="IB", choices=list(PRESETS), help="soil preset (the paper's soils)")
     sh.add_argument("--state", default="dense", choices=["dense", "loose"])
     sh.add_argument("--library", help="clump library (default: the cached default library, built once)")
     sh.add_argument("--scale", type=float, default=0.3, help="box scale (1: the paper's 100 x 48 mm box)")
@@ -413,6 +483,20 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--resume", action="store_true", help="continue the test in --out from its newest checkpoint")
     sh.add_argument("--force", action="store_true", help="start again even if --out holds a test")
     sh.set_defaults(func=cmd_shear)
+    st = sub.add_parser("study", help="the paper's parametric studies (roundness, sphericity, gradation)")
+    st.add_argument("which", choices=["paper"], help="which study: the paper's Table 1 soils")
+    st.add_argument("--out", required=True, help="study folder (summary, figures, report, one folder per test)")
+    st.add_argument("--scale", type=float, default=0.3, help="box scale (1: the paper's 100 x 48 mm)")
+    st.add_argument("--seeds", type=int, default=3)
+    st.add_argument("--soils", nargs="+", choices=list(PRESETS), help="a subset of the soils")
+    st.add_argument("--library", help="clump library (default: the cached default library, extended)")
+    st.add_argument("--resume", action="store_true", help="continue the study in --out")
+    st.add_argument("--inertial", type=float)
+    st.add_argument("--mass-floor", type=float)
+    st.add_argument("--safety", type=float)
+    st.add_argument("--d-cut-mm", type=float)
+    st.add_argument("--threads", type=int)
+    st.set_defaults(func=cmd_study)
     d = sub.add_parser("demo", help="the main job on built-in defaults: example grains measured and "
                                      "clumped, a small library, a specimen drawn from it")
     d.add_argument("--out", default="out/demo")

@@ -248,6 +248,95 @@ class ClumpLibrary:
         shutil.rmtree(parts, ignore_errors=True)
         return cls.open(path)
 
+    @classmethod
+    def extend(cls, path, shape, out=None, per_cell: int = 3, min_weight: float = 1e-4,
+               rounds: int = 3, max_grains: int = 20_000, seed: int = 0, executor=None,
+               progress=None, name: str | None = None) -> dict:
+        """Add synthetic grains aimed at the locations a target shape distribution ``shape``
+        needs but the library at ``path`` leaves (nearly) empty: every (RL, SL) cell holding
+        probability >= ``min_weight`` and fewer than ``per_cell`` clumps gets grains aimed at it
+        (the recipe inverts S for the rounding, see ``synthetic.aimed_specs``), in up to
+        ``rounds`` passes, since where a grain is filed is decided by its measured R and S. The
+        grains are made with the library's own measurement and clump settings. Existing clumps
+        keep their keys (new ones file after them). Writes ``out`` (default: ``path``, replaced
+        atomically) and returns what the target's supply was before and after."""
+        from concurrent.futures import ProcessPoolExecutor
+
+        from tqdm.auto import tqdm
+
+        from .sampling import supply
+        from .synthetic import aimed_specs
+
+        path = os.fspath(path)
+        out = path if out is None else os.fspath(out)
+        if per_cell < 1 or rounds < 1 or max_grains < 1:
+            raise ValueError("per_cell, rounds and max_grains must be >= 1")
+        with cls.open(path) as lib:
+            gen = json.loads(lib.attrs["parameters"])
+            count = lib.counts()
+            before = supply(count, shape)
+            old = _part_of_library(lib)
+        rp_d, cp_d = gen["roundness"], gen["clump"]
+        w = shape.grid_weights()
+        rng = np.random.default_rng(seed)
+        new_parts, made, added = [], 0, 0
+        own = executor is None
+        if own:
+            executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+        bar = tqdm(desc=f"extend {name or 'library'}", unit="grain",
+                   disable=(progress is False) or (progress is None and not isatty()))
+        try:
+            for _ in range(rounds):
+                need = np.argwhere((w >= min_weight) & (count < per_cell))
+                if not len(need) or made >= max_grains:
+                    break
+                targets = [(rl / 100, sl / 100) for rl, sl in need
+                           for _ in range(per_cell - int(count[rl, sl]))]
+                targets = targets[:max_grains - made]
+                specs = aimed_specs(targets, seed=int(rng.integers(0, 2**31 - 1)),
+                                    diameter_px=int(gen.get("diameter_px", 112)))
+                items = [("synthetic", asdict(sp)) for sp in specs]
+                chunk = max(1, int(gen.get("chunk", 64)))
+                futs = [executor.submit(_work_chunk, items[i:i + chunk], rp_d, cp_d)
+                        for i in range(0, len(items), chunk)]
+                recs = []
+                for fu in futs:
+                    r_, _rej = fu.result()      # grains that fail are simply not added
+                    recs += r_
+                    bar.update(chunk)
+                made += len(items)
+                for r_ in recs:
+                    rl, sl = int(np.rint(100 * r_["R"])), int(np.rint(100 * r_["S"]))
+                    if 0 <= rl <= 100 and 0 <= sl <= 100:
+                        count[rl, sl] += 1
+                added += len(recs)
+                new_parts.append(recs)
+        finally:
+            bar.close()
+            if own:
+                executor.shutdown()
+        after = supply(count, shape)
+        if added:
+            import tempfile
+
+            ext = {"name": name, "shape": {"mean": list(shape.mean), "cov": [list(c) for c in shape.cov]}
+                   if shape.samples is None else "empirical", "per_cell": per_cell, "min_weight": min_weight,
+                   "rounds": rounds, "seed": seed, "grains": made, "added": added}
+            gen["extensions"] = list(gen.get("extensions", [])) + [ext]
+            with tempfile.TemporaryDirectory(dir=os.path.dirname(os.path.abspath(out))) as td:
+                paths = [os.path.join(td, "old.npz")]
+                np.savez(paths[0], **old)
+                for i, recs in enumerate(new_parts):
+                    paths.append(os.path.join(td, f"new_{i}.npz"))
+                    _save_part(paths[-1], recs, [])
+                    z = _load_part(paths[-1])
+                    z["rank"] = np.full(len(recs), 1 << 40, np.int64) + i
+                    np.savez(paths[-1], **z)
+                _assemble(out, paths, [], gen)
+        elif out != path:
+            shutil.copyfile(path, out)
+        return {"grains_made": made, "clumps_added": added, "before": before, "after": after}
+
     # ---------------------------------------------------------------- read
     def __init__(self, path, f):
         # opening reads only the two 101 x 101 maps; per-clump columns load on first use, so
@@ -411,6 +500,24 @@ class ClumpLibrary:
         return float((self._count[r0:r1 + 1, s0:s1 + 1] > 0).mean())
 
 
+def _part_of_library(lib) -> dict:
+    """Every record of an open library as one build part (arrays as ``_save_part`` writes
+    them), ranked by its id so re-assembly keeps the keys."""
+    f = lib._f
+    n = len(lib)
+    xy, r, corner, off = lib.load_geometry()
+    part = {k: f[k][()].astype(float) for k in ("R", "S", "d_px", "area", "clump_area", "inertia")}
+    part["label"] = f["label"][()].astype(np.int64)
+    part["bbox"] = f["bbox"][()].astype(float).reshape(n, 4)
+    part["source"] = np.asarray(lib._sources, dtype=object)[f["source"][()]].astype(str)
+    part["circles"] = np.column_stack([xy, r])
+    part["is_corner"] = corner.astype(bool)
+    part["offset"] = np.asarray(off, np.int64)
+    part["rejected"] = f["rejected"].asstr()[()].astype(str) if len(f["rejected"]) else np.zeros(0, str)
+    part["rank"] = f["id"][()].astype(np.int64)
+    return part
+
+
 def _assemble(path, part_paths, pre_rej, gen):
     """Concatenate finished chunks, sort by (RL, SL, provenance), write HDF5 atomically."""
     import h5py
@@ -420,13 +527,15 @@ def _assemble(path, part_paths, pre_rej, gen):
     S = np.concatenate([p["S"] for p in parts])
     src = np.concatenate([p["source"] for p in parts]).astype(str)
     lab = np.concatenate([p["label"] for p in parts])
+    # rank keeps clumps of an extended library at their old ids (new ones file after them)
+    rank = np.concatenate([p["rank"] if "rank" in p else np.zeros(len(p["R"]), np.int64) for p in parts])
     n_c = np.concatenate([np.diff(p["offset"]) for p in parts])
     circles = np.concatenate([p["circles"] for p in parts]) if parts else np.zeros((0, 3))
     corner = np.concatenate([p["is_corner"] for p in parts])
     off_all = np.concatenate([[0], np.cumsum(n_c)])
     RL = np.rint(100 * R).astype(np.int16)
     SL = np.rint(100 * S).astype(np.int16)
-    order = np.lexsort((lab, src, SL, RL))
+    order = np.lexsort((lab, src, rank, SL, RL))
     # ids count from 1 within each location, in sorted order
     ids = np.zeros(len(order), np.int32)
     count = np.zeros((101, 101), np.int64)

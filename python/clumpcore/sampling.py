@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ShapeDistribution", "Draw", "draw_locations"]
+__all__ = ["ShapeDistribution", "Draw", "draw_locations", "supply"]
 
 _GRID = np.arange(101) / 100.0
 
@@ -94,26 +94,12 @@ def draw_locations(counts: np.ndarray, dist: ShapeDistribution, n: int, rng,
         raise ValueError(f"the library does not cover the target shape distribution: "
                          f"{100 * empty_mass:.4f} % of its probability falls on empty locations")
     if empty == "nearest":
-        import cv2
-
-        # nearest occupied location of every cell: a Euclidean distance transform whose labels
-        # name the nearest zero pixel (the occupied cells)
-        src = np.where(occ, 0, 255).astype(np.uint8)
-        dist_px, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE,
-                                                       labelType=cv2.DIST_LABEL_PIXEL)
-        shift = float((w * dist_px).sum()) / 100.0
+        p, shift = _nearest_moved(occ, w)
         if shift > max_shift:
             raise ValueError(f"the library does not cover the target shape distribution: its "
                              f"probability lies on average {shift:.3f} (in R, S) from the nearest "
                              f"stored clump (limit max_shift = {max_shift}); "
                              f"{100 * empty_mass:.1f} % of it falls on empty locations")
-        occ_idx = np.argwhere(occ)                      # row-major, the order labels follow
-        zl = lab[occ]                                   # label of each occupied cell
-        where = np.zeros(int(lab.max()) + 1, np.int64)
-        where[zl] = np.arange(len(occ_idx))
-        nn = occ_idx[where[lab.ravel()]]
-        p = np.zeros_like(w)
-        np.add.at(p, (nn[:, 0], nn[:, 1]), w.ravel())
         policy = "mass on empty locations moved to the nearest occupied location"
     elif empty == "renormalize":
         p = np.where(occ, w, 0.0)
@@ -123,3 +109,35 @@ def draw_locations(counts: np.ndarray, dist: ShapeDistribution, n: int, rng,
     p = p.ravel() / p.sum()
     k = rng.choice(p.size, size=int(n), p=p)
     return Draw(k // 101, k % 101, empty_mass, policy, shift if empty == "nearest" else 0.0)
+
+
+def supply(counts: np.ndarray, dist: ShapeDistribution) -> dict:
+    """How well a library (its ``counts`` map) supplies ``dist``: the probability mass on empty
+    locations, the mean distance it moves to the nearest occupied one (R, S units), and the
+    mean R and S a draw then has against the distribution's own (truncated to [0, 1]) means."""
+    d = draw_locations(counts, dist, 0, np.random.default_rng(0), max_shift=np.inf)
+    occ = np.asarray(counts) > 0
+    w = dist.grid_weights()
+    p, _ = _nearest_moved(occ, w)
+    g = np.arange(101) / 100.0
+    return {"empty_mass": d.empty_mass, "mean_shift": d.mean_shift,
+            "target_mean": [float((w.sum(1) * g).sum()), float((w.sum(0) * g).sum())],
+            "drawn_mean": [float((p.sum(1) * g).sum()), float((p.sum(0) * g).sum())],
+            "occupied_cells": int(occ.sum())}
+
+
+def _nearest_moved(occ: np.ndarray, w: np.ndarray):
+    """(weights with every empty cell's mass moved to its nearest occupied cell, mean move in R,
+    S units). Exact Euclidean nearest (ties: the first occupied cell in row-major order)."""
+    occ_idx = np.argwhere(occ)
+    emp_idx = np.argwhere(~occ)
+    p = np.where(occ, w, 0.0)
+    moved = 0.0
+    for a in range(0, len(emp_idx), 512):
+        e = emp_idx[a:a + 512]
+        d2 = ((e[:, None, :] - occ_idx[None, :, :]) ** 2).sum(-1)
+        k = np.argmin(d2, axis=1)
+        we = w[e[:, 0], e[:, 1]]
+        np.add.at(p, (occ_idx[k, 0], occ_idx[k, 1]), we)
+        moved += float((we * np.sqrt(d2[np.arange(len(e)), k])).sum())
+    return p, moved / 100.0

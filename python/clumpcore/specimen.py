@@ -13,17 +13,35 @@ from .sampling import ShapeDistribution, draw_locations
 
 __all__ = ["Specimen", "make_specimen", "PRESETS", "preset", "compare"]
 
-# Paper's soils: D (mm), lambda, mean R and S (IB also its covariance). Where only means are
-# given, the IB covariance is assumed (stated in `assumed`).
+# Paper's soils: D (mm), lambda, mean R and S (IB also its covariance). The paper gives only the
+# means of the others; their covariance is assumed from IB's: the same coefficients of variation
+# of R and S (sd / mean = 0.228 and 0.238) and the same correlation (-0.080). IB's absolute spread
+# would put 14 % of 30A's distribution below R = 0, and truncating it there moves the mean from
+# 0.15 to 0.185; scaled with the mean, every soil's truncated mean R is within 0.001 of the paper's.
+# The S = 1 edge still lowers mean S by 0.02-0.03 where Sm >= 0.72 (IB's own measured spread too).
 _IB_COV = ((0.0193, -0.0019), (-0.0019, 0.0293))
+_CV = (math.sqrt(_IB_COV[0][0]) / 0.61, math.sqrt(_IB_COV[1][1]) / 0.72)
+_RHO = _IB_COV[0][1] / math.sqrt(_IB_COV[0][0] * _IB_COV[1][1])
+
+
+def _cov_like_ib(mean) -> tuple:
+    sr, ss = _CV[0] * mean[0], _CV[1] * mean[1]
+    return ((sr * sr, _RHO * sr * ss), (_RHO * sr * ss, ss * ss))
+
+
+_ASSUMED = "covariance scaled from IB's (same coefficients of variation and correlation)"
 PRESETS = {
     "IB": dict(D=1.2, lam=2.3, mean=(0.61, 0.72), cov=_IB_COV),
-    "30A": dict(D=0.67, lam=5, mean=(0.15, 0.69), cov=_IB_COV, assumed="covariance of IB"),
-    "CG": dict(D=0.87, lam=5, mean=(0.23, 0.56), cov=_IB_COV, assumed="covariance of IB"),
-    "LB": dict(D=0.80, lam=9, mean=(0.41, 0.76), cov=_IB_COV, assumed="covariance of IB"),
-    "IIA": dict(D=0.90, lam=3, mean=(0.62, 0.72), cov=_IB_COV, assumed="covariance of IB"),
+    "30A": dict(D=0.67, lam=5, mean=(0.15, 0.69), cov=_cov_like_ib((0.15, 0.69)), assumed=_ASSUMED),
+    "CG": dict(D=0.87, lam=5, mean=(0.23, 0.56), cov=_cov_like_ib((0.23, 0.56)), assumed=_ASSUMED),
+    "LB": dict(D=0.80, lam=9, mean=(0.41, 0.76), cov=_cov_like_ib((0.41, 0.76)), assumed=_ASSUMED),
+    "IIA": dict(D=0.90, lam=3, mean=(0.62, 0.72), cov=_cov_like_ib((0.62, 0.72)), assumed=_ASSUMED),
     "GB": dict(D=1.10, lam=10, mean=(1.0, 1.0), cov=None, discs=True),
-    "WGLB": dict(D=1.40, lam=1, mean=(0.41, 0.76), cov=_IB_COV, d_cut_mm=0.15, assumed="covariance of IB"),
+    "WGLB": dict(D=1.40, lam=1, mean=(0.41, 0.76), cov=_cov_like_ib((0.41, 0.76)), d_cut_mm=0.15,
+                 assumed=_ASSUMED),
+    # IIA's sizes and roundness with lower sphericity (the paper's sphericity study)
+    "IIA_0.52": dict(D=0.90, lam=3, mean=(0.62, 0.52), cov=_cov_like_ib((0.62, 0.52)), assumed=_ASSUMED),
+    "IIA_0.32": dict(D=0.90, lam=3, mean=(0.62, 0.32), cov=_cov_like_ib((0.62, 0.32)), assumed=_ASSUMED),
 }
 
 

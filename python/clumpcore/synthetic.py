@@ -13,7 +13,7 @@ import numpy as np
 
 __all__ = [
     "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle", "rectangle_with_corners",
-    "rasterize", "example_grains",
+    "rasterize", "example_grains", "GrainSpec", "random_specs", "aimed_specs",
 ]
 
 
@@ -238,5 +238,24 @@ def random_specs(n: int, seed: int = 0, target=None, diameter_px: int = 128) -> 
             R, S = float(rng.uniform(0.08, 0.95)), float(rng.uniform(0.2, 1.0))
         out.append(GrainSpec(seed=int(rng.integers(0, 2**31 - 1)), n=int(rng.integers(3, 10)),
                              elongation=S, rounding=R, roughness=float(rng.choice([0.0, 0.005, 0.015])),
+                             diameter_px=diameter_px))
+    return out
+
+
+def aimed_specs(targets, seed: int = 0, diameter_px: int = 128, jitter: float = 0.02) -> list:
+    """One grain recipe per (R, S) in ``targets``, with knobs inverted for where the grain
+    should land. With the inscribed radius 1, corners of radius R sit on a core of half-width
+    1 - R and half-length 1/S - R, so the core's width/length ratio is e = (1 - R)/(1/S - R).
+    (``random_specs`` sets e = S, which lands rounded elongated targets too round-ended: R 0.62,
+    S 0.32 came out at S 0.50.) Reproducible from ``seed``; measured R and S still decide
+    where each grain is filed."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for R, S in targets:
+        R = float(np.clip(R + rng.normal(0, jitter), 0.05, 0.95))
+        S = float(np.clip(S + rng.normal(0, jitter), 0.1, 1.0))
+        e = float(np.clip((1 - R) / (1 / S - R), 0.03, 1.0))
+        out.append(GrainSpec(seed=int(rng.integers(0, 2**31 - 1)), n=int(rng.integers(3, 10)),
+                             elongation=e, rounding=R, roughness=float(rng.choice([0.0, 0.005, 0.015])),
                              diameter_px=diameter_px))
     return out

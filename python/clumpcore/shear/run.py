@@ -15,10 +15,34 @@ def default_library_path() -> str:
     return os.path.join(base, "library-default.h5")
 
 
+def extend_for_presets(path, names=None, progress: bool | None = None) -> dict:
+    """Extend the library at ``path`` (in place, atomically) with grains aimed at the
+    locations each preset soil's shape distribution needs but finds (nearly) empty; presets the
+    library was already extended for are skipped, so the result depends only on the list.
+    Returns {preset: report of ``ClumpLibrary.extend``}."""
+    import json
+
+    from ..library import ClumpLibrary
+    from ..specimen import PRESETS, preset
+
+    names = [n for n in PRESETS if not PRESETS[n].get("discs")] if names is None else list(names)
+    with ClumpLibrary.open(path) as lib:
+        done = {e.get("name") for e in json.loads(lib.attrs["parameters"]).get("extensions", [])}
+    out = {}
+    for i, name in enumerate(names):
+        if name in done:
+            continue
+        _, shape, _ = preset(name)
+        out[name] = ClumpLibrary.extend(path, shape, name=name, seed=1000 + list(PRESETS).index(name),
+                                        progress=progress)
+    return out
+
+
 def open_default_library(progress: bool | None = None):
     """The default library (50,000 uniform + 50,000 targeted synthetic grains, seed 0, plus the
-    real grains of ../shared/data/grains when present), built on first use (about 10 minutes on
-    2 cores; resumable) and cached at ``default_library_path()``."""
+    real grains of ../shared/data/grains when present), extended with grains aimed at what the
+    paper's soils need (``extend_for_presets``), built on first use (about 10 minutes on 2
+    cores; resumable) and cached at ``default_library_path()``."""
     from ..library import ClumpLibrary
 
     path = default_library_path()
@@ -30,6 +54,7 @@ def open_default_library(progress: bool | None = None):
               file=sys.stderr)
         ClumpLibrary.build(path, sources=[d] if d else [], synthetic=50_000, targeted=50_000, seed=0,
                            progress=progress)
+    extend_for_presets(path, progress=progress)
     return ClumpLibrary.open(path)
 
 
@@ -89,5 +114,5 @@ def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: boo
     return ds
 
 
-__all__ = ["default_library_path", "open_default_library", "make_shear_specimen", "run_test",
+__all__ = ["default_library_path", "open_default_library", "extend_for_presets", "make_shear_specimen", "run_test",
            "ShearResult"]
