@@ -11,7 +11,7 @@ import numpy as np
 from .psd import RosinRammler, fractions
 from .sampling import ShapeDistribution, draw_locations
 
-__all__ = ["Specimen", "make_specimen", "PRESETS", "preset", "compare"]
+__all__ = ["Specimen", "make_specimen", "PRESETS", "preset", "compare", "GrainSoil", "from_grains"]
 
 # Paper's soils: D (mm), lambda, mean R and S (IB also its covariance). The paper gives only the
 # means of the others; their covariance is assumed from IB's: the same coefficients of variation
@@ -183,3 +183,78 @@ def compare(spec: Specimen, psd, shape: ShapeDistribution | None) -> dict:
             cdf = lambda x, m=marg: m[np.clip(np.floor(100 * np.asarray(x) + 0.5).astype(int), 0, 100)]  # noqa: E731
             out[f"ks_{name}_by_number"] = _ks(vals, cdf)
     return out
+
+
+@dataclass
+class GrainSoil:
+    """A soil described by measured grains: its size curve, its (R, S) distribution and what
+    went into them (``from_grains``)."""
+
+    psd: object                 # RosinRammler (fitted) or TabulatedPSD (measured)
+    shape: ShapeDistribution
+    d_mm: np.ndarray            # equal-area diameter of every measured grain
+    R: np.ndarray               # NaN where no corner could be fitted
+    S: np.ndarray
+    report: dict
+
+
+def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gaussian",
+                kind: str = "auto", min_area: float = 100.0, threads: int = 0,
+                progress: bool | None = None) -> GrainSoil:
+    """Measure the grains in ``paths`` (images, GeoJSON, folders) and turn them into a soil.
+
+    Sizes: d = 2 sqrt(A/pi) in mm (``pixel_size_mm`` per pixel). A 2-D specimen's "volume" is
+    area, so the size curve weights each grain by its area (d^2), the 2-D counterpart of a sieve's
+    mass: ``psd="fit"`` fits Rosin-Rammler to that curve, ``psd="measured"`` uses the curve itself
+    (TabulatedPSD through each grain's cumulative share, closed at the largest grain).
+    Shapes: ``shape="gaussian"`` fits the 2-D Gaussian of (R, S) (the paper's Step 2),
+    ``"empirical"`` samples the measured pairs. Grains whose R is undefined count for the size
+    curve but not for the shape distribution (reported)."""
+    from .image import read_grains
+    from .psd import RosinRammler, TabulatedPSD
+    from .shape import measure_many
+
+    if not (isinstance(pixel_size_mm, (int, float)) and math.isfinite(pixel_size_mm) and pixel_size_mm > 0):
+        raise ValueError(f"pixel size must be > 0 mm, got {pixel_size_mm}")
+    if psd not in ("fit", "measured"):
+        raise ValueError(f"psd must be 'fit' or 'measured', got {psd!r}")
+    if shape not in ("gaussian", "empirical"):
+        raise ValueError(f"shape must be 'gaussian' or 'empirical', got {shape!r}")
+    gs = read_grains(paths, kind=kind, min_area=min_area)
+    if not gs.grains:
+        raise ValueError("no measurable grain in the input" + (
+            f" ({len(gs.skipped)} skipped; first: {gs.skipped[0][2]})" if gs.skipped else ""))
+    ms, errors = measure_many(gs.grains, threads=threads, progress=progress)
+    good = [m for m in ms if m is not None]
+    if len(good) < 3:
+        raise ValueError(f"only {len(good)} grains could be measured; need at least 3 for a size curve")
+    d = np.array([m.d for m in good]) * pixel_size_mm
+    R = np.array([m.R for m in good])
+    S = np.array([m.S for m in good])
+    order = np.argsort(d)
+    ds = d[order]
+    w = ds ** 2
+    # cumulative share by area at each grain, centred on the grain (Hazen's plotting position)
+    V = (np.cumsum(w) - 0.5 * w) / w.sum()
+    if psd == "fit":
+        curve = RosinRammler.fit(ds, 100 * V)
+    else:
+        u, idx = np.unique(ds, return_index=True)
+        Vu = np.append(V[idx][:-1], 1.0) if len(u) > 1 else np.array([1.0])
+        Vu = np.maximum.accumulate(Vu)
+        curve = TabulatedPSD(tuple(u), tuple(Vu), float(u[0] * 0.9))
+    ok = np.isfinite(R)
+    if ok.sum() < 3:
+        raise ValueError(f"only {int(ok.sum())} grains have a defined roundness; need at least 3")
+    dist = (ShapeDistribution.fit(R[ok], S[ok]) if shape == "gaussian"
+            else ShapeDistribution.empirical(R[ok], S[ok]))
+    report = {"grains_read": len(gs.grains), "skipped": len(gs.skipped), "failed": len(errors),
+              "measured": len(good), "R_undefined": int((~ok).sum()), "pixel_size_mm": pixel_size_mm,
+              "d_px_range": [float(d.min() / pixel_size_mm), float(d.max() / pixel_size_mm)],
+              "d_mm_range": [float(d.min()), float(d.max())], "size_weighting": "area (d^2)",
+              "psd": psd, "shape": shape, "R_mean": float(np.mean(R[ok])), "S_mean": float(np.mean(S[ok]))}
+    if psd == "fit":
+        report.update(D=curve.D, lam=curve.lam, r2=curve.r2, rmse=curve.rmse, D50=curve.D50, Cu=curve.Cu)
+    if shape == "gaussian":
+        report.update(mean=list(dist.mean), cov=[list(c) for c in dist.cov])
+    return GrainSoil(curve, dist, d, R, S, report)
