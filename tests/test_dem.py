@@ -101,10 +101,15 @@ def test_recorder_and_servo_hold_a_stress():
 
 
 def test_blow_up_names_the_body_and_the_step():
-    w = dem.World(gravity=(0, -1e4), safety=1.3)
-    w.set_material("wall", friction=0.0)
-    w.add_disc(0, 0, MM)
-    w.add_wall((-MM, -MM), (MM, -MM))
+    def scene(**kw):
+        w = dem.World(gravity=(0, -1e4), **kw)
+        w.set_material("wall", friction=0.0)
+        w.add_disc(0, 0, MM)
+        w.add_wall((-MM, -MM), (MM, -MM))
+        return w
+
+    # a step 1.3 x the critical one (given explicitly: a safety factor above 1 is refused)
+    w = scene(dt=1.3 * scene(safety=1.0).critical_step())
     w.positions[0, 1] = -1e-9
     with pytest.raises(dem.SimulationError) as e:
         w.step(50_000)
@@ -116,6 +121,10 @@ def test_blow_up_names_the_body_and_the_step():
 def test_bad_input_is_named():
     with pytest.raises(cc.InputError, match="safety"):
         dem.World(safety=0)
+    with pytest.raises(cc.InputError, match=r"\(0, 1\]"):
+        dem.World(safety=5)
+    with pytest.raises(cc.InputError, match="wall safety"):
+        dem.World(wall_safety=1.5)
     with pytest.raises(cc.InputError, match="density"):
         dem.World(density=-1)
     w = dem.World()
@@ -201,3 +210,48 @@ def test_add_specimen_places_clumps_without_overlap():
     assert np.all(x - r >= 0) and np.all(x + r <= 2.5e-3)
     with pytest.raises(cc.InputError, match="does not fit"):
         dem.World().add_specimen(spec, width=1e-3)
+
+
+def test_thread_counts_are_checked_not_crashed_on():
+    from clumpcore._core import thread_limit
+
+    lim = thread_limit()
+    assert lim >= 64
+    with pytest.raises(cc.InputError, match="above the limit"):
+        dem.World(threads=100_000)
+    with pytest.raises(cc.InputError, match="threads must be >= 0"):
+        dem.World(threads=-1)
+    circle = np.column_stack([np.cos(np.linspace(0, 2 * np.pi, 200, endpoint=False)),
+                              np.sin(np.linspace(0, 2 * np.pi, 200, endpoint=False))]) * 50
+    with pytest.raises(cc.InputError, match="measure: threads = 100000 is above the limit"):
+        cc.measure_many([circle] * 4, threads=100_000)
+    ms, err = cc.measure_many([circle] * 4, threads=lim)      # the limit itself is allowed
+    assert not err and all(m.S == pytest.approx(1, abs=0.01) for m in ms)
+
+
+def test_internal_arrays_are_read_only_copies_and_views_never_dangle():
+    w = dem.World(gravity=(0, 0))
+    w.add_disc(0, 0, MM)
+    for name in ("masses", "inertias", "pebble_radii", "pebble_body", "pebble_local", "pebble_positions", "forces"):
+        a = getattr(w, name)
+        assert not a.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = -1
+    assert w.pebble_radii[0] == MM and w.pebble_body[0] == 0
+    # a live view of the pose blocks adding bodies (the view would point at freed memory)
+    p = w.positions
+    assert w.live_views == 1
+    with pytest.raises(cc.InputError, match="numpy view"):
+        w.add_disc(3 * MM, 0, MM)
+    assert w.n_bodies == 1                    # nothing half-added
+    p[0, 0] = 1e-4                            # the view still writes through
+    assert w.positions[0, 0] == 1e-4
+    del p
+    assert w.live_views == 0
+    w.add_disc(3 * MM, 0, MM)
+    assert w.n_bodies == 2
+    # a view keeps its world alive; writes land in it
+    v = w.velocities
+    del w
+    v[1, 0] = 2.0
+    assert v.base is not None and v[1, 0] == 2.0

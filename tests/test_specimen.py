@@ -9,6 +9,9 @@ from clumpcore.psd import RosinRammler
 from clumpcore.sampling import ShapeDistribution
 from clumpcore.specimen import Specimen, compare, make_specimen, preset
 
+# the 150-grain test library is sparse on purpose; the warning itself is tested below
+pytestmark = pytest.mark.filterwarnings("ignore:the library is sparse")
+
 
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
@@ -85,3 +88,66 @@ def test_cli_specimen(lib, tmp_path, capsys):
     assert '"N":' in capsys.readouterr().out
     assert (tmp_path / "s.png").stat().st_size > 5000
     assert cli.main(["specimen", "--D", "1.0", "--out", str(tmp_path / "x.h5")]) == 2
+
+
+@pytest.mark.filterwarnings("default")
+def test_a_sparse_library_warns_and_an_empty_vessel_or_a_huge_one_is_refused(lib):
+    psd, shape, _ = preset("IB")
+    with pytest.warns(UserWarning, match="library is sparse") as rec:
+        make_specimen(lib, psd, shape, vessel_mm=(20, 10), seed=1)
+    assert "clumpcore library extend" in str(rec[0].message)
+    # a dense enough library (here: no warning threshold reached) stays quiet
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_specimen(lib, psd, shape, vessel_mm=(20, 10), seed=1, warn_shift=1.0)
+    with pytest.raises(ValueError, match="holds no particle"):
+        make_specimen(None, psd, None, vessel_mm=(0.1, 0.1))
+    with pytest.raises(ValueError, match=r"would have [\d,]+ particles .* above max_particles"):
+        make_specimen(None, psd, None, vessel_mm=(1e5, 1e5))
+    with pytest.raises(ValueError, match="above max_particles = 100"):
+        make_specimen(None, psd, None, vessel_mm=(20, 10), max_particles=100)
+    with pytest.raises(ValueError, match="floating-point range"):
+        make_specimen(None, RosinRammler(1.0, 0.001), None, vessel_mm=(20, 10))
+
+
+def test_corrupt_specimen_files_are_refused(lib, tmp_path):
+    import h5py
+
+    psd, shape, _ = preset("IB")
+    sp = make_specimen(lib, psd, shape, vessel_mm=(20, 10), seed=2)
+    good = tmp_path / "good.h5"
+    sp.save(good)
+
+    def broken(name, edit):
+        p = tmp_path / f"{name}.h5"
+        p.write_bytes(good.read_bytes())
+        with h5py.File(p, "r+") as f:
+            edit(f)
+        return p
+
+    def replace(f, name, data):
+        del f[name]
+        f.create_dataset(name, data=data)
+
+    cases = {
+        "truncated_offset": (lambda f: replace(f, "offset", f["offset"][:-3]), "offset has"),
+        "shuffled_offset": (lambda f: replace(f, "offset", f["offset"][()][::-1]), "offset must rise"),
+        "negative_radius": (lambda f: replace(f, "circles", f["circles"][()] * [1, 1, -1]), "radii > 0"),
+        "short_table": (lambda f: replace(f, "R", f["R"][:-1]), "differ in length"),
+        "missing": (lambda f: f.__delitem__("polar"), "corrupt specimen file"),
+    }
+    for name, (edit, msg) in cases.items():
+        with pytest.raises(ValueError, match=msg):
+            Specimen.load(broken(name, edit))
+    # a flipped byte inside a checksummed chunk is caught by Fletcher-32
+    with h5py.File(good, "r") as f:
+        assert f["circles"].fletcher32
+        at = f["circles"].id.get_chunk_info(0).byte_offset
+    raw = bytearray(good.read_bytes())
+    raw[at + 20] ^= 0x10
+    flipped = tmp_path / "flipped.h5"
+    flipped.write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match="corrupt specimen file"):
+        Specimen.load(flipped)

@@ -10,13 +10,42 @@ namespace {
 
 using dem::World;
 
-// a numpy view of a flat state vector (rows × cols), alive as long as the world
+// A writable numpy view of a flat state vector (rows × cols). Its base is a capsule that keeps
+// the Python world alive and counts itself in World::live_views_, so the world refuses to
+// reallocate the vector (add bodies, load a state) while any such view exists: a view never
+// points at freed memory.
+struct ViewGuard {
+  PyObject* owner;
+  World* world;
+};
+
 template <class T>
 pyb::array_t<T> view(std::vector<T>& v, pyb::ssize_t cols, pyb::handle owner) {
+  World& w = owner.cast<World&>();
+  auto* g = new ViewGuard{owner.ptr(), &w};
+  Py_INCREF(owner.ptr());
+  ++w.live_views_;
+  pyb::capsule base(g, [](void* p) {
+    auto* g = static_cast<ViewGuard*>(p);
+    --g->world->live_views_;
+    Py_DECREF(g->owner);
+    delete g;
+  });
   const pyb::ssize_t rows = cols > 0 ? static_cast<pyb::ssize_t>(v.size()) / cols : 0;
-  if (cols == 1) return pyb::array_t<T>({rows}, {pyb::ssize_t(sizeof(T))}, v.data(), owner);
+  if (cols == 1) return pyb::array_t<T>({rows}, {pyb::ssize_t(sizeof(T))}, v.data(), base);
   return pyb::array_t<T>({rows, cols}, {pyb::ssize_t(sizeof(T)) * cols, pyb::ssize_t(sizeof(T))},
-                         v.data(), owner);
+                         v.data(), base);
+}
+
+// A read-only copy (rows × cols): state the bindings must not let Python change behind the
+// world's back (masses, radii, owners, pebble frames, forces).
+template <class T>
+pyb::array_t<T> frozen(const std::vector<T>& v, pyb::ssize_t cols) {
+  const pyb::ssize_t rows = cols > 0 ? static_cast<pyb::ssize_t>(v.size()) / cols : 0;
+  pyb::array_t<T> a = cols == 1 ? pyb::array_t<T>(rows) : pyb::array_t<T>({rows, cols});
+  std::copy(v.begin(), v.begin() + rows * cols, a.mutable_data());
+  a.attr("flags").attr("writeable") = false;
+  return a;
 }
 
 template <class T>
@@ -163,16 +192,19 @@ void export_dem(pyb::module_& m) {
       .def_property_readonly("n_bodies", &World::n_bodies)
       .def_property_readonly("n_pebbles", &World::n_pebbles)
       .def_property_readonly("n_walls", [](const World& w) { return static_cast<int>(w.walls_.size()); })
-      // numpy views of the state (re-fetch after adding bodies)
+      // writable numpy views of the pose and velocity (the world refuses to add bodies while
+      // one is alive); read-only copies of everything else
       .def_property_readonly("positions", [](pyb::object self) { return view(self.cast<World&>().pos_, 3, self); })
       .def_property_readonly("velocities", [](pyb::object self) { return view(self.cast<World&>().vel_, 3, self); })
-      .def_property_readonly("forces", [](pyb::object self) { return view(self.cast<World&>().frc_, 3, self); })
-      .def_property_readonly("masses", [](pyb::object self) { return view(self.cast<World&>().mass_, 1, self); })
-      .def_property_readonly("inertias", [](pyb::object self) { return view(self.cast<World&>().inertia_, 1, self); })
-      .def_property_readonly("pebble_positions", [](pyb::object self) { return view(self.cast<World&>().world_, 2, self); })
-      .def_property_readonly("pebble_local", [](pyb::object self) { return view(self.cast<World&>().local_, 2, self); })
-      .def_property_readonly("pebble_radii", [](pyb::object self) { return view(self.cast<World&>().rad_, 1, self); })
-      .def_property_readonly("pebble_body", [](pyb::object self) { return view(self.cast<World&>().owner_, 1, self); })
+      .def_property_readonly("forces", [](const World& w) { return frozen(w.frc_, 3); })
+      .def_property_readonly("masses", [](const World& w) { return frozen(w.mass_, 1); })
+      .def_property_readonly("inertias", [](const World& w) { return frozen(w.inertia_, 1); })
+      .def_property_readonly("pebble_positions", [](const World& w) { return frozen(w.world_, 2); })
+      .def_property_readonly("pebble_local", [](const World& w) { return frozen(w.local_, 2); })
+      .def_property_readonly("pebble_radii", [](const World& w) { return frozen(w.rad_, 1); })
+      .def_property_readonly("pebble_body", [](const World& w) { return frozen(w.owner_, 1); })
+      .def_property_readonly("live_views", [](const World& w) { return w.live_views_; },
+                             "numpy views of positions/velocities now alive (adding bodies needs 0)")
       .def("wall_points", [](const World& w) {
         Array a({static_cast<pyb::ssize_t>(w.walls_.size()), pyb::ssize_t(4)});
         auto r = a.mutable_unchecked<2>();

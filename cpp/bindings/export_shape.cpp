@@ -1,6 +1,7 @@
 #include <pybind11/stl.h>
 
 #include "clumpcore/shape.hpp"
+#include "clumpcore/threads.hpp"
 #include "convert.hpp"
 
 namespace clumpcore::py {
@@ -89,6 +90,7 @@ void export_shape(pyb::module_& m) {
         return to_dict(r);
       },
       pyb::arg("outline"), pyb::arg("params") = RoundnessParams{});
+  m.def("thread_limit", &thread_limit, "Most threads one call may ask for (8 per core, at least 64).");
   m.def(
       "measure_batch",
       [](const std::vector<Array>& outlines, const RoundnessParams& prm, int threads) {

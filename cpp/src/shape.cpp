@@ -1,4 +1,5 @@
 #include "clumpcore/shape.hpp"
+#include "clumpcore/threads.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -743,12 +744,13 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
 BatchResult measure_batch(const std::vector<Polygon>& outlines, const RoundnessParams& prm,
                           int threads) {
   prm.check();
+  const int nt = resolve_threads(threads, "measure");
+  (void)nt;
   const long n = static_cast<long>(outlines.size());
   BatchResult out;
   out.results.resize(n);
   out.errors.resize(n);
 #ifdef CLUMPCORE_OPENMP
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
 #endif
   for (long i = 0; i < n; ++i) {

@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "clumpcore/clump.hpp"
@@ -331,20 +332,28 @@ TEST_CASE("extremes stay stable: radius ratio 100, wall stiffness x100, friction
 }
 
 TEST_CASE("time step at the stability limit runs, past it the run stops with a blow-up error") {
-  auto pressed = [](double safety) {
-    // one persistent contact (its fastest mode): a disc pressed onto a floor by strong gravity,
-    // started at rest 1 % off its static overlap
+  // one persistent contact (its fastest mode): a disc pressed onto a floor by strong gravity,
+  // started at rest 1 % off its static overlap; the step is factor × the critical step (a
+  // safety factor above 1 is refused, so past the limit the step is given explicitly)
+  auto pressed = [](double factor) {
+    auto build = [](Params p) {
+      p.gravity = {0, -1e4};
+      auto w = std::make_unique<World>(p);
+      w->set_material(true, frictionless(0.5));
+      const double r = 1 * mm;
+      w->add_disc({0, 0}, r, rho);
+      w->add_wall({-1 * mm, -r}, {1 * mm, -r});
+      return w;
+    };
     Params p;
-    p.gravity = {0, -1e4}, p.safety = safety;
-    World w(p);
-    w.set_material(true, frictionless(0.5));
-    const double r = 1 * mm;
-    w.add_disc({0, 0}, r, rho);
-    w.add_wall({-1 * mm, -r}, {1 * mm, -r});
-    const double delta0 = w.mass_[0] * 1e4 / kn_wall(w.material(true), p.thickness);
-    w.pos_[1] = -1.01 * delta0;
-    w.step(20000);
-    return std::fabs(w.pos_[1] + delta0) / delta0;
+    p.safety = 1.0;
+    const double dc = build(p)->critical_step();
+    p.dt = factor * dc;
+    auto w = build(p);
+    const double delta0 = w->mass_[0] * 1e4 / kn_wall(w->material(true), p.thickness);
+    w->pos_[1] = -1.01 * delta0;
+    w->step(20000);
+    return std::fabs(w->pos_[1] + delta0) / delta0;
   };
   CHECK(pressed(0.98) < 1e-6);  // the 1 % offset has died out
   // growing oscillation: caught as a deep overlap or as the disc thrown out of the domain
@@ -356,6 +365,12 @@ TEST_CASE("time step at the stability limit runs, past it the run stops with a b
     CHECK(e.step > 0);
     CHECK(std::string(e.what()).find("body 0") != std::string::npos);
   }
+  // a safety factor past the limit is refused up front
+  Params bad;
+  bad.safety = 1.3;
+  CHECK_THROWS_WITH_AS(World{bad}, doctest::Contains("(0, 1]"), InputError);
+  bad.safety = 0.5, bad.wall_safety = 2;
+  CHECK_THROWS_WITH_AS(World{bad}, doctest::Contains("wall safety"), InputError);
 }
 
 TEST_CASE("bad scenes and bodies leaving the domain give clear errors") {

@@ -17,12 +17,47 @@ def atomic_output(path, suffix: str = ".tmp"):
     fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=suffix)
     os.close(fd)
     try:
+        os.chmod(tmp, 0o666 & ~_umask())      # mkstemp makes 0600; honour the umask instead
         yield tmp
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+@contextlib.contextmanager
+def atomic_h5(path):
+    """Yield an ``h5py.File`` to fill; it is built in memory and written beside ``path`` in one
+    plain write, then renamed onto it. A full disk or any other write error is an OSError naming
+    the file, with ``path`` untouched and no temporary file left (HDF5's own writer crashes the
+    process when the disk fills during its close)."""
+    import io
+
+    import h5py
+
+    path = os.fspath(path)
+    buf = io.BytesIO()
+    f = h5py.File(buf, "w")
+    try:
+        yield f
+    finally:
+        f.close()
+    data = buf.getbuffer()
+    try:
+        with atomic_output(path, ".h5") as tmp, open(tmp, "wb") as out:
+            out.write(data)
+            out.flush()
+            os.fsync(out.fileno())
+    except OSError as e:
+        raise OSError(e.errno, f"cannot write {path} ({e.strerror}; {len(data) / 1e6:.1f} MB); "
+                               "an existing file there is unchanged") from None
 
 
 def isatty() -> bool:

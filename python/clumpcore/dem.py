@@ -210,22 +210,21 @@ def save_checkpoint(world: "World", path, attrs: dict | None = None, arrays: dic
     import h5py
 
     from . import __version__
-    from ._io import atomic_output, json_default
+    from ._io import atomic_h5, json_default
 
     state = world.get_state()
-    with atomic_output(path, ".h5") as tmp:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = CHECKPOINT_FORMAT
-            f.attrs["format_version"] = CHECKPOINT_VERSION
-            f.attrs["generator"] = f"clumpcore {__version__}"
-            f.attrs["density"] = world.density
-            f.attrs["user"] = json.dumps(attrs or {}, sort_keys=True, default=json_default)
-            g = f.create_group("world")
-            for k, v in state.items():
-                g.create_dataset(k, data=v, fletcher32=True)
-            u = f.create_group("user")
-            for k, v in (arrays or {}).items():
-                u.create_dataset(k, data=np.asarray(v), fletcher32=True)
+    with atomic_h5(path) as f:
+        f.attrs["format"] = CHECKPOINT_FORMAT
+        f.attrs["format_version"] = CHECKPOINT_VERSION
+        f.attrs["generator"] = f"clumpcore {__version__}"
+        f.attrs["density"] = world.density
+        f.attrs["user"] = json.dumps(attrs or {}, sort_keys=True, default=json_default)
+        g = f.create_group("world")
+        for k, v in state.items():
+            g.create_dataset(k, data=v, fletcher32=True)
+        u = f.create_group("user")
+        for k, v in (arrays or {}).items():
+            u.create_dataset(k, data=np.asarray(v), fletcher32=True)
 
 
 def load_checkpoint(path) -> tuple["World", dict, dict]:

@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import _core
-from ._io import atomic_output, isatty
+from ._io import atomic_h5, atomic_output, isatty
 from .clump import DEFAULT_AR, clump_params
 from .image import read_grains
 from .shape import params as _rparams, params_dict as _rparams_dict
@@ -373,8 +373,11 @@ class ClumpLibrary:
         return self._cache["sources"]
 
     @classmethod
-    def open(cls, path):
-        """Open a library read-only; a wrong, truncated or corrupt file is a clear ValueError."""
+    def open(cls, path, verify: bool = True):
+        """Open a library read-only; a wrong, truncated or corrupt file is a clear ValueError.
+        ``verify``: check every record against the map (about 20 ms at 100,000 clumps, see
+        ``_validate``); False checks the map alone (open + one query stays under a millisecond),
+        and ``get`` still refuses a record that is not the one its key names."""
         import h5py
 
         path = os.fspath(path)
@@ -402,12 +405,78 @@ class ClumpLibrary:
             raise
         except (OSError, KeyError) as e:
             f.close()
-            raise ValueError(f"{path}: library file is corrupt ({e})") from None
-        n = f["RL"].shape[0]
-        if f["circle_offset"].shape != (n + 1,) or int(lib._count.sum()) != n:
+            raise ValueError(f"{path}: corrupt library (a dataset fails to read or fails its checksum: {e})") from None
+        try:
+            lib._validate_map() if not verify else lib._validate()
+        except ValueError as e:
             f.close()
-            raise ValueError(f"{path}: library tables are inconsistent (corrupt file)")
+            raise ValueError(f"{path}: corrupt library: {e}") from None
+        except (OSError, KeyError) as e:      # a Fletcher-32 checksum mismatch lands here
+            f.close()
+            raise ValueError(f"{path}: corrupt library (a dataset fails to read: {e})") from None
         return lib
+
+    def _validate_map(self) -> None:
+        """The map alone (already in memory): shapes, counts >= 0, start = running sum of the
+        counts, and as many records as the counts say."""
+        cnt, st = self._count, self._start
+        for name, a in (("map/count", cnt), ("map/start", st)):
+            if a.shape != (101, 101) or a.dtype.kind not in "iu":
+                raise ValueError(f"{name} must be a 101 x 101 integer table, got {a.dtype} {a.shape}")
+        if (cnt < 0).any():
+            raise ValueError("map/count has negative entries")
+        flat = cnt.ravel().astype(np.int64)
+        run = np.concatenate([[0], np.cumsum(flat)[:-1]])
+        if not np.array_equal(st.ravel(), run):
+            k = int(np.argmax(st.ravel() != run))
+            raise ValueError(f"map/start at ({k // 101}, {k % 101}) is not the running sum of map/count")
+        if self._f["RL"].shape != (int(flat.sum()),):
+            raise ValueError(f"the map counts {int(flat.sum())} clumps but the file holds {self._f['RL'].shape}")
+
+    def _validate(self) -> None:
+        """The structure every reader relies on: the map's start is the running sum of its
+        counts, the records sit in the map's order (RL, SL of each record match its location, ids
+        count 1.. at each location), per-clump tables have one row per record, circle offsets
+        rise from 0 to the circle count with at least one circle each, circles are stored as
+        int16 fixed point. About 20 ms at 100,000 clumps; radii are checked as circles are read."""
+        self._validate_map()
+        f = self._f
+        cnt, st = self._count, self._start
+        flat = cnt.ravel().astype(np.int64)
+        n = int(flat.sum())
+        for name in _PER_CLUMP + ("source",):
+            if f[name].shape != (n,):
+                raise ValueError(f"{name} has {f[name].shape[0] if f[name].shape else 0} rows for the map's {n} clumps")
+        if f["bbox"].shape != (n, 4):
+            raise ValueError(f"bbox has shape {f['bbox'].shape}, expected ({n}, 4)")
+        loc = np.repeat(np.arange(101 * 101), flat)
+        RL, SL, ids = self.column("RL"), self.column("SL"), self.column("id")
+        bad = np.nonzero((RL != loc // 101) | (SL != loc % 101))[0]
+        if len(bad):
+            k = int(bad[0])
+            raise ValueError(f"record {k} (RL {RL[k]}, SL {SL[k]}) is filed at ({loc[k] // 101}, {loc[k] % 101})")
+        want = np.arange(n) - np.repeat(st.ravel(), flat) + 1
+        if not np.array_equal(ids, want):
+            k = int(np.argmax(ids != want))
+            raise ValueError(f"record {k}: id {ids[k]} where {want[k]} belongs (ids must count 1.. per location)")
+        off, n_c = self.column("circle_offset"), self.column("n_c")
+        m = f["r"].shape[0]
+        if off.shape != (n + 1,) or (n and (off[0] != 0 or off[-1] != m)):
+            raise ValueError(f"circle_offset must run from 0 to the {m} circles over {n + 1} entries")
+        if n and (np.diff(off) < 1).any():
+            raise ValueError(f"circle_offset does not rise at record {int(np.argmax(np.diff(off) < 1))}")
+        if not np.array_equal(np.diff(off), n_c):
+            raise ValueError("n_c does not match circle_offset")
+        for name, shape in (("xy", (m, 2)), ("r", (m,)), ("is_corner", (m,))):
+            if f[name].shape != shape:
+                raise ValueError(f"{name} has shape {f[name].shape}, expected {shape}")
+        for name in ("xy", "r"):
+            if f[name].dtype != np.int16 or float(f[name].attrs.get("quantum", -1)) != QUANTUM:
+                raise ValueError(f"{name} must be int16 fixed point with quantum 2^-14, got {f[name].dtype}")
+        if self._sources and len(self._sources) and n:
+            src = self.column("source")
+            if src.min() < 0 or src.max() >= len(self._sources):
+                raise ValueError("source index outside the table of sources")
 
     def close(self):
         self._f.close()
@@ -453,6 +522,8 @@ class ClumpLibrary:
         a, b = (int(v) for v in f["circle_offset"][k:k + 2])
         xy = f["xy"][a:b] * QUANTUM
         r = f["r"][a:b] * QUANTUM
+        if not (r > 0).all():
+            raise ValueError(f"{self.path}: corrupt library: clump {k} has a radius <= 0")
         src = self._sources[int(f["source"][k])]
         return LibraryClump(key=key_of(f["RL"][k], f["SL"][k], f["id"][k]), R=float(f["R"][k]), S=float(f["S"][k]),
                             d_px=float(f["d_px"][k]), n_c=b - a, circles=np.column_stack([xy, r]),
@@ -461,7 +532,10 @@ class ClumpLibrary:
                             source=src, label=int(f["label"][k]))
 
     def get(self, key: str) -> LibraryClump:
-        return self.record(self.index(key))
+        c = self.record(self.index(key))
+        if c.key != key:
+            raise ValueError(f"{self.path}: corrupt library: the record filed under {key!r} says it is {c.key!r}")
+        return c
 
     def at(self, rl: int, sl: int) -> list:
         """Keys stored at one map location (O(1) lookup)."""
@@ -488,7 +562,10 @@ class ClumpLibrary:
     def load_geometry(self):
         """All circles at once: (xy, r, is_corner, circle_offset)."""
         f = self._f
-        return f["xy"][()] * QUANTUM, f["r"][()] * QUANTUM, f["is_corner"][()], self.offset
+        r = f["r"][()]
+        if len(r) and r.min() <= 0:
+            raise ValueError(f"{self.path}: corrupt library: circle {int(np.argmin(r))} has a radius <= 0")
+        return f["xy"][()] * QUANTUM, r * QUANTUM, f["is_corner"][()], self.offset
 
     def rejected(self) -> list:
         return [tuple(json.loads(s)) for s in self._f["rejected"].asstr()[()]]
@@ -552,50 +629,50 @@ def _assemble(path, part_paths, pre_rej, gen):
     off = np.concatenate([[0], np.cumsum(n_sorted)]).astype(np.int64)
     cs = np.concatenate(seg) if seg else np.zeros((0, 3))
     rej = list(pre_rej) + [tuple(json.loads(s)) for p in parts for s in p["rejected"]]
-    with atomic_output(path, ".h5") as tmp:
-        with h5py.File(tmp, "w") as f:
-            from . import __version__
+    with atomic_h5(path) as f:
+        from . import __version__
 
-            f.attrs["format"] = FORMAT
-            f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-            f.attrs["generator"] = f"clumpcore {__version__}"
-            f.attrs["parameters"] = json.dumps(gen, sort_keys=True)
-            # small chunks: reading one clump decompresses a few KB per column, not megabytes
-            n_rec, n_circ = len(order), len(cs)
-            zc = dict(compression="gzip", compression_opts=4, shuffle=True)
-            z = dict(zc, chunks=(max(1, min(n_rec, 2048)),))
-            zx = dict(zc, chunks=(max(1, min(n_circ, 8192)),))
-            if n_rec == 0 or n_circ == 0:   # an empty library (every grain rejected): no chunks
-                raise ValueError("no grain could be filed; see the rejected reasons: "
-                                 + "; ".join(f"{r[0]}#{r[1]}: {r[2]}" for r in rej[:5]))
-            cat = lambda name: np.concatenate([p[name] for p in parts])[order]  # noqa: E731
-            f.create_dataset("RL", data=RL[order], **z)
-            f.create_dataset("SL", data=SL[order], **z)
-            f.create_dataset("id", data=ids, **z)
-            f.create_dataset("R", data=R[order], **z)
-            f.create_dataset("S", data=S[order], **z)
-            for name in ("d_px", "area", "clump_area", "inertia"):
-                f.create_dataset(name, data=cat(name), **z)
-            f.create_dataset("n_c", data=n_sorted.astype(np.int32), **z)
-            f.create_dataset("circle_offset", data=off, compression="gzip", shuffle=True,
-                             chunks=(max(1, min(n_rec + 1, 2048)),))
-            # provenance: a table of distinct sources and an index into it per clump
-            names, inv = np.unique(src[order], return_inverse=True)
-            f.create_dataset("sources", data=names.astype(object), dtype=h5py.string_dtype())
-            f.create_dataset("source", data=inv.astype(np.int32), **z)
-            f.create_dataset("label", data=lab[order].astype(np.int64), **z)
-            f.create_dataset("bbox", data=np.concatenate([p["bbox"] for p in parts])[order].reshape(-1, 4),
-                             compression="gzip", chunks=(max(1, min(n_rec, 2048)), 4))
-            if len(cs) and np.abs(cs).max() >= 32767 * QUANTUM:
-                raise ValueError("a clump reaches beyond 2 d from its centroid; cannot store it")
-            f.create_dataset("xy", data=np.rint(cs[:, :2] / QUANTUM).astype(np.int16).reshape(-1, 2),
-                             compression="gzip", shuffle=True, chunks=(max(1, min(n_circ, 8192)), 2))
-            f.create_dataset("r", data=np.rint(cs[:, 2] / QUANTUM).astype(np.int16), **zx)
-            f["xy"].attrs["quantum"] = QUANTUM
-            f["r"].attrs["quantum"] = QUANTUM
-            f.create_dataset("is_corner", data=(np.concatenate(segc) if segc else np.zeros(0, bool)), **zx)
-            f.create_dataset("map/count", data=count.astype(np.int32))   # read at every open:
-            f.create_dataset("map/start", data=start)                    # left uncompressed
-            f.create_dataset("rejected", data=np.array([json.dumps(list(map(str, r))) for r in rej], dtype=object),
-                             dtype=h5py.string_dtype())
+        f.attrs["format"] = FORMAT
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        f.attrs["generator"] = f"clumpcore {__version__}"
+        f.attrs["parameters"] = json.dumps(gen, sort_keys=True)
+        # small chunks: reading one clump decompresses a few KB per column, not megabytes
+        n_rec, n_circ = len(order), len(cs)
+        zc = dict(compression="gzip", compression_opts=4, shuffle=True, fletcher32=True)   # checksummed
+        z = dict(zc, chunks=(max(1, min(n_rec, 2048)),))
+        zx = dict(zc, chunks=(max(1, min(n_circ, 8192)),))
+        if n_rec == 0 or n_circ == 0:   # an empty library (every grain rejected): no chunks
+            raise ValueError("no grain could be filed; see the rejected reasons: "
+                             + "; ".join(f"{r[0]}#{r[1]}: {r[2]}" for r in rej[:5]))
+        cat = lambda name: np.concatenate([p[name] for p in parts])[order]  # noqa: E731
+        f.create_dataset("RL", data=RL[order], **z)
+        f.create_dataset("SL", data=SL[order], **z)
+        f.create_dataset("id", data=ids, **z)
+        f.create_dataset("R", data=R[order], **z)
+        f.create_dataset("S", data=S[order], **z)
+        for name in ("d_px", "area", "clump_area", "inertia"):
+            f.create_dataset(name, data=cat(name), **z)
+        f.create_dataset("n_c", data=n_sorted.astype(np.int32), **z)
+        f.create_dataset("circle_offset", data=off, compression="gzip", shuffle=True, fletcher32=True,
+                         chunks=(max(1, min(n_rec + 1, 2048)),))
+        # provenance: a table of distinct sources and an index into it per clump
+        names, inv = np.unique(src[order], return_inverse=True)
+        f.create_dataset("sources", data=names.astype(object), dtype=h5py.string_dtype())
+        f.create_dataset("source", data=inv.astype(np.int32), **z)
+        f.create_dataset("label", data=lab[order].astype(np.int64), **z)
+        f.create_dataset("bbox", data=np.concatenate([p["bbox"] for p in parts])[order].reshape(-1, 4),
+                         compression="gzip", fletcher32=True, chunks=(max(1, min(n_rec, 2048)), 4))
+        if len(cs) and np.abs(cs).max() >= 32767 * QUANTUM:
+            raise ValueError("a clump reaches beyond 2 d from its centroid; cannot store it")
+        f.create_dataset("xy", data=np.rint(cs[:, :2] / QUANTUM).astype(np.int16).reshape(-1, 2),
+                         compression="gzip", shuffle=True, fletcher32=True, chunks=(max(1, min(n_circ, 8192)), 2))
+        f.create_dataset("r", data=np.rint(cs[:, 2] / QUANTUM).astype(np.int16), **zx)
+        f["xy"].attrs["quantum"] = QUANTUM
+        f["r"].attrs["quantum"] = QUANTUM
+        f.create_dataset("is_corner", data=(np.concatenate(segc) if segc else np.zeros(0, bool)), **zx)
+        # read at every open: uncompressed, one checksummed chunk each
+        f.create_dataset("map/count", data=count.astype(np.int32), chunks=(101, 101), fletcher32=True)
+        f.create_dataset("map/start", data=start, chunks=(101, 101), fletcher32=True)
+        f.create_dataset("rejected", data=np.array([json.dumps(list(map(str, r))) for r in rej], dtype=object),
+                         dtype=h5py.string_dtype())

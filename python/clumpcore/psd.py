@@ -176,7 +176,14 @@ def fractions(psd, vessel_volume_mm3: float, porosity: float, k: int = 200,
     u = np.arange(1, k + 1) / k
     u[-1] = 1 - 0.5 / k
     V = v0 + (1 - v0) * u
-    d = np.asarray(psd.size_at(V), float)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        try:
+            d = np.asarray(psd.size_at(V), float)
+        except OverflowError:
+            d = np.full(k, np.inf)
+    if not (np.isfinite(d).all() and (d > 0).all()):
+        raise ValueError("the size curve gives fraction sizes outside the floating-point range "
+                         f"(from {np.nanmin(d):.3g} to {np.nanmax(d):.3g} mm): is lambda far too small?")
     solid = vessel_volume_mm3 * (1 - porosity)
     dv = 1.0 / k
     v = math.pi / 4 * d ** 2 * thickness_mm

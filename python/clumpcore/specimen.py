@@ -19,6 +19,7 @@ __all__ = ["Specimen", "make_specimen", "PRESETS", "preset", "compare", "GrainSo
 # would put 14 % of 30A's distribution below R = 0, and truncating it there moves the mean from
 # 0.15 to 0.185; scaled with the mean, every soil's truncated mean R is within 0.001 of the paper's.
 # The S = 1 edge still lowers mean S by 0.02-0.03 where Sm >= 0.72 (IB's own measured spread too).
+MAX_PARTICLES = 1_000_000
 _IB_COV = ((0.0193, -0.0019), (-0.0019, 0.0293))
 _CV = (math.sqrt(_IB_COV[0][0]) / 0.61, math.sqrt(_IB_COV[1][1]) / 0.72)
 _RHO = _IB_COV[0][1] / math.sqrt(_IB_COV[0][0] * _IB_COV[1][1])
@@ -86,18 +87,17 @@ class Specimen:
         """HDF5, written to a temporary file and renamed into place."""
         import h5py
 
-        from ._io import atomic_output
+        from ._io import atomic_h5
 
-        with atomic_output(path, ".h5") as tmp:
-            with h5py.File(tmp, "w") as f:
-                f.attrs["format"] = "clumpcore-specimen"
-                f.attrs["format_version"] = 1
-                f.attrs["thickness_mm"] = self.thickness_mm
-                import json
+        with atomic_h5(path) as f:
+            f.attrs["format"] = "clumpcore-specimen"
+            f.attrs["format_version"] = 1
+            f.attrs["thickness_mm"] = self.thickness_mm
+            import json
 
-                f.attrs["info"] = json.dumps(self.info, sort_keys=True, default=str)
-                for name in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar"):
-                    f.create_dataset(name, data=getattr(self, name), compression="gzip")
+            f.attrs["info"] = json.dumps(self.info, sort_keys=True, default=str)
+            for name in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar"):
+                f.create_dataset(name, data=getattr(self, name), compression="gzip", fletcher32=True)
 
     @classmethod
     def load(cls, path) -> "Specimen":
@@ -112,13 +112,45 @@ class Specimen:
         with f:
             if f.attrs.get("format") != "clumpcore-specimen":
                 raise ValueError(f"{path}: not a clumpcore specimen file")
-            return cls(**{n: f[n][()] for n in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar")},
-                       thickness_mm=float(f.attrs["thickness_mm"]), info=json.loads(f.attrs["info"]))
+            try:
+                arrays = {n: f[n][()] for n in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar")}
+                t = float(f.attrs["thickness_mm"])
+                info = json.loads(f.attrs["info"])
+            except (KeyError, OSError, ValueError) as e:
+                raise ValueError(f"{path}: corrupt specimen file ({e})") from None
+        _check_specimen_arrays(arrays, t, path)
+        return cls(**arrays, thickness_mm=t, info=info)
+
+
+def _check_specimen_arrays(a: dict, thickness: float, path) -> None:
+    """Shapes and values every user of a Specimen relies on; a ValueError naming the problem."""
+    n = len(a["d"])
+    bad = None
+    if a["key_loc"].shape != (n, 3):
+        bad = f"key_loc has shape {a['key_loc'].shape}, expected ({n}, 3)"
+    elif any(a[k].shape != (n,) for k in ("R", "S", "area", "polar")):
+        bad = "per-particle tables (d, R, S, area, polar) differ in length"
+    elif a["circles"].ndim != 2 or a["circles"].shape[1] != 3:
+        bad = f"circles must be m x 3, got {a['circles'].shape}"
+    elif a["offset"].shape != (n + 1,):
+        bad = f"offset has {a['offset'].shape[0] if a['offset'].ndim else 0} entries for {n} particles (truncated?)"
+    elif n and (a["offset"][0] != 0 or a["offset"][-1] != len(a["circles"]) or (np.diff(a["offset"]) < 1).any()):
+        bad = "offset must rise from 0 to the number of circles, at least one circle per particle"
+    elif not (np.isfinite(a["circles"]).all() and (a["circles"][:, 2] > 0).all()):
+        bad = "circles must be finite with radii > 0"
+    elif not ((a["d"] > 0).all() and (a["area"] > 0).all() and (a["polar"] > 0).all()
+              and np.isfinite(a["d"]).all()):
+        bad = "sizes, areas and polar moments must be finite and > 0"
+    elif not (thickness > 0 and math.isfinite(thickness)):
+        bad = f"thickness must be > 0 mm, got {thickness}"
+    if bad:
+        raise ValueError(f"{path}: corrupt specimen file: {bad}")
 
 
 def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 48.0),
                   porosity: float = 0.2, thickness_mm: float = 1.0, k: int = 200,
-                  d_cut_mm: float | None = None, seed: int = 0, empty: str = "nearest") -> Specimen:
+                  d_cut_mm: float | None = None, seed: int = 0, empty: str = "nearest",
+                  max_particles: int = MAX_PARTICLES, warn_shift: float = 0.02) -> Specimen:
     """Sizes from ``psd`` (equal volume fractions, counts for the vessel), shapes drawn from
     ``shape`` over the locations ``lib`` occupies, a clump uniformly among those stored at each
     drawn location, each scaled to a size assigned at random. ``shape=None`` makes discs (glass
@@ -127,6 +159,13 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
     if not (w > 0 and h > 0):
         raise ValueError(f"vessel size must be > 0 mm, got {vessel_mm}")
     fr = fractions(psd, w * h * thickness_mm, porosity, k, thickness_mm, d_cut_mm)
+    n_total = int(fr.count.sum())
+    if n_total == 0:
+        raise ValueError(f"a {w:g} x {h:g} mm vessel at porosity {porosity:g} holds no particle of this size "
+                         f"curve (the smallest fraction is {fr.size_mm[0]:.3g} mm): enlarge the vessel")
+    if n_total > max_particles:
+        raise ValueError(f"the specimen would have {n_total:,} particles (about {n_total * 1.3e-6:,.1f} GB), above "
+                         f"max_particles = {max_particles:,}: shrink the vessel, coarsen the sizes, or raise the limit")
     rng = np.random.default_rng(seed)
     d = np.repeat(fr.size_mm, fr.count)
     rng.shuffle(d)
@@ -140,6 +179,12 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
         return Specimen(np.full((n, 3), -1, np.int32), d, np.ones(n), np.ones(n), circles, off,
                         area, area * d ** 2 / 8, thickness_mm, info | {"shape": "discs"})
     dr = draw_locations(lib.counts(), shape, n, rng, empty)
+    if dr.mean_shift > warn_shift:
+        import warnings
+
+        warnings.warn(f"the library is sparse for this shape distribution: {100 * dr.empty_mass:.0f} % of its "
+                      f"probability lies on empty locations and moved on average {dr.mean_shift:.3f} (R, S) to "
+                      "the nearest clumps; extend the library (clumpcore library extend)", stacklevel=2)
     cnt = lib.counts()[dr.rl, dr.sl]
     start = lib.first_record(dr.rl, dr.sl)
     pick = start + rng.integers(0, cnt)                 # uniform among the clumps stored there

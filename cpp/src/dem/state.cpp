@@ -242,6 +242,7 @@ State World::state() const {
 }
 
 void World::set_state(const State& s) {
+  check_no_views("load a state");
   auto it = s.find("format_version");
   if (it == s.end() || it->second.integer.size() != 1)
     throw InputError("checkpoint: no format_version field");
@@ -252,7 +253,9 @@ void World::set_state(const State& s) {
   Loader ld{s};
   w.visit_state(ld);
   w.rebuild_incidence();
+  const int views = live_views_;
   *this = std::move(w);
+  live_views_ = views;
 }
 
 }  // namespace clumpcore::dem

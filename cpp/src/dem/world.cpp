@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "clumpcore/clump.hpp"
+#include "clumpcore/threads.hpp"
 
 #ifdef CLUMPCORE_OPENMP
 #include <omp.h>
@@ -53,15 +54,19 @@ void incidence(int nb, const std::vector<int32_t>& owner, const std::vector<int3
 void Params::check() const {
   if (!(thickness > 0) || !std::isfinite(thickness)) throw InputError("thickness must be > 0");
   if (!gravity.allFinite()) throw InputError("gravity must be finite");
-  if (!(safety > 0) || !std::isfinite(safety)) throw InputError("safety factor must be > 0");
-  if (!(wall_safety >= 0) || !std::isfinite(wall_safety))
-    throw InputError("wall safety factor must be >= 0 (0: the safety factor)");
+  // 1 is the stability limit of the stiffest contact: past it a run is unstable by definition
+  if (!(safety > 0 && safety <= 1))
+    throw InputError("safety factor must be in (0, 1] (1: the stability limit of the stiffest contact), got " +
+                     std::to_string(safety));
+  if (!(wall_safety >= 0 && wall_safety <= 1))
+    throw InputError("wall safety factor must be in [0, 1] (0: the safety factor), got " +
+                     std::to_string(wall_safety));
   if (!(dt >= 0) || !std::isfinite(dt)) throw InputError("dt must be >= 0 (0: automatic)");
   if (!(skin >= 0) || !std::isfinite(skin)) throw InputError("skin must be >= 0 (0: automatic)");
   if (!(local_damping >= 0 && local_damping < 1))
     throw InputError("local_damping must be in [0, 1)");
   if (!(max_overlap > 0 && max_overlap <= 1)) throw InputError("max_overlap must be in (0, 1]");
-  if (threads < 0) throw InputError("threads must be >= 0 (0: all)");
+  resolve_threads(threads, "DEM world");
   if (parallel_min < 1) throw InputError("parallel_min must be >= 1");
 }
 
@@ -87,8 +92,16 @@ int World::nthreads() const {
 
 // ---- scene ---------------------------------------------------------------------------------
 
+void World::check_no_views(const char* what) const {
+  if (live_views_ > 0)
+    throw InputError(std::string(what) + ": " + std::to_string(live_views_) +
+                     " numpy view(s) of positions or velocities are alive, and they would point at "
+                     "freed memory afterwards; drop them first (del, or take a .copy())");
+}
+
 int World::add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta,
                      double density) {
+  check_no_views("add a body");
   if (circles.empty()) throw InputError("clump: needs at least one circle");
   for (const auto& c : circles)
     if (!c.c.allFinite() || !(c.r > 0) || !std::isfinite(c.r))

@@ -140,8 +140,12 @@ class World {
   std::vector<int32_t> owner_;
   std::vector<Wall> walls_;
   std::vector<Servo> servos_;
+  /// Writable views of pos_/vel_ held by the bindings; bodies cannot be added (the vectors
+  /// would move) while it is > 0. Not part of the state; a moved-into world keeps its own.
+  int live_views_ = 0;
 
  private:
+  void check_no_views(const char* what) const;
   void prepare();
   void kick(double h);
   void drift(double h);

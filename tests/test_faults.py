@@ -1,0 +1,218 @@
+"""Fault injection: corrupt files, full disks, bad thread counts, interrupted and concurrent
+work. Every case must end in a named error (or a clean skip with its reason), never a crash,
+a hang or a silently wrong answer; and nothing already written may be lost."""
+import errno
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import clumpcore as cc
+from clumpcore.library import ClumpLibrary
+
+
+@pytest.fixture(scope="module")
+def lib_path(tmp_path_factory):
+    from concurrent.futures import ThreadPoolExecutor
+
+    p = str(tmp_path_factory.mktemp("faults") / "lib.h5")
+    with ThreadPoolExecutor(2) as ex:
+        ClumpLibrary.build(p, synthetic=60, seed=3, executor=ex, progress=False).close()
+    return p
+
+
+def _copy(src, tmp_path, name):
+    dst = str(tmp_path / name)
+    shutil.copyfile(src, dst)
+    return dst
+
+
+def _read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def _write(path, data):
+    with open(path, "wb") as f:
+        f.write(data)
+
+
+def _rewrite(path, name, data, **kw):
+    with h5py.File(path, "r+") as f:
+        attrs = dict(f[name].attrs)
+        del f[name]
+        f.create_dataset(name, data=data, **kw)
+        for k, v in attrs.items():
+            f[name].attrs[k] = v
+
+
+# ---- library files ----------------------------------------------------------------------------
+def test_library_datasets_carry_checksums(lib_path):
+    with h5py.File(lib_path, "r") as f:
+        for name in ("RL", "SL", "id", "R", "S", "circle_offset", "xy", "r", "map/count", "map/start"):
+            assert f[name].fletcher32, name
+
+
+def test_a_flipped_byte_in_a_checksummed_chunk_is_caught(lib_path, tmp_path):
+    with h5py.File(lib_path, "r") as f:
+        at = f["map/start"].id.get_chunk_info(0).byte_offset
+    p = _copy(lib_path, tmp_path, "flip.h5")
+    raw = bytearray(_read(p))
+    raw[at + 4 * 101 + 3] ^= 0x01
+    _write(p, bytes(raw))
+    with pytest.raises(ValueError, match="corrupt library"):
+        ClumpLibrary.open(p)
+
+
+@pytest.mark.parametrize("case, edit, message", [
+    ("start_bit", lambda s, c: s.__setitem__((100, 99), s[100, 99] ^ 1), "not the running sum"),
+    ("start_negated", lambda s, c: np.negative(s, out=s), "not the running sum"),
+    ("count_rolled", lambda s, c: c.__setitem__(slice(None), np.roll(c, 1, axis=0)), "running sum|filed at"),
+])
+def test_unchecksummed_map_corruption_is_caught_on_open(lib_path, tmp_path, case, edit, message):
+    p = _copy(lib_path, tmp_path, f"{case}.h5")
+    with h5py.File(p, "r") as f:
+        start, count = f["map/start"][()], f["map/count"][()]
+    edit(start, count)
+    _rewrite(p, "map/start", start)          # rewritten without a checksum: only validation can tell
+    _rewrite(p, "map/count", count)
+    with pytest.raises(ValueError, match=message):
+        ClumpLibrary.open(p)
+
+
+@pytest.mark.parametrize("case, name, edit, message", [
+    ("rl_300", "RL", lambda a: a.__setitem__(0, 300), "is filed at"),
+    ("bad_id", "id", lambda a: a.__setitem__(0, a[0] + 1), "ids must count"),
+    ("offsets_shuffled", "circle_offset", lambda a: a.__setitem__(slice(1, 3), a[1:3][::-1]), "does not rise|n_c"),
+    ("n_c", "n_c", lambda a: a.__setitem__(0, a[0] + 1), "n_c does not match"),
+    ("short", "S", None, "rows for the map"),
+])
+def test_unchecksummed_record_corruption_is_caught_on_open(lib_path, tmp_path, case, name, edit, message):
+    p = _copy(lib_path, tmp_path, f"{case}.h5")
+    with h5py.File(p, "r") as f:
+        a = f[name][()]
+    if edit is None:
+        a = a[:-1]
+    else:
+        edit(a)
+    _rewrite(p, name, a)
+    with pytest.raises(ValueError, match=message):
+        ClumpLibrary.open(p)
+
+
+def test_float_or_negative_circles_are_refused(lib_path, tmp_path):
+    p = _copy(lib_path, tmp_path, "float.h5")
+    with h5py.File(p, "r") as f:
+        xy = f["xy"][()] * 2.0 ** -14
+    _rewrite(p, "xy", xy)                     # floats: would shrink every clump by 2^-14
+    with pytest.raises(ValueError, match="int16 fixed point"):
+        ClumpLibrary.open(p)
+    p = _copy(lib_path, tmp_path, "negative.h5")
+    with h5py.File(p, "r") as f:
+        r = f["r"][()]
+    r[0] = -r[0]
+    _rewrite(p, "r", r)
+    with ClumpLibrary.open(p) as lb:          # structure intact; the bad radius is found on read
+        first = lb.keys()[0]
+        with pytest.raises(ValueError, match="radius <= 0"):
+            lb.get(first)
+        with pytest.raises(ValueError, match="radius <= 0"):
+            lb.load_geometry()
+
+
+def test_get_never_returns_another_clump(lib_path, tmp_path):
+    # records swapped behind an intact map: the quick open (verify=False) still refuses to hand
+    # out the clump filed under another key
+    p = _copy(lib_path, tmp_path, "swap.h5")
+    with h5py.File(p, "r") as f:
+        rl, sl = f["RL"][()], f["SL"][()]
+    j = int(np.argmax((rl != rl[0]) | (sl != sl[0])))
+    for name in ("RL", "SL"):
+        with h5py.File(p, "r") as f:
+            a = f[name][()]
+        a[[0, j]] = a[[j, 0]]
+        _rewrite(p, name, a)
+    with pytest.raises(ValueError, match="is filed at"):
+        ClumpLibrary.open(p)
+    with ClumpLibrary.open(p, verify=False) as lb:
+        key = lb.keys()[0]
+        with pytest.raises(ValueError, match="says it is"):
+            lb.get(key)
+
+
+# ---- full disks -------------------------------------------------------------------------------
+def test_a_full_disk_is_an_oserror_and_the_old_file_survives(lib_path, tmp_path, monkeypatch):
+    import builtins
+
+    from clumpcore import _io
+
+    out = _copy(lib_path, tmp_path, "keep.h5")
+    before = _read(out)
+    real_open = builtins.open
+
+    class Full:
+        def __init__(self, f):
+            self.f = f
+
+        def write(self, data):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def __getattr__(self, k):
+            return getattr(self.f, k)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *a):
+            self.f.close()
+
+    def fake_open(path, mode="r", *a, **kw):
+        f = real_open(path, mode, *a, **kw)
+        return Full(f) if "w" in mode and os.path.basename(str(path)).startswith(".tmp-") else f
+
+    monkeypatch.setattr(_io, "open", fake_open, raising=False)
+    spec = cc.make_specimen(None, cc.RosinRammler(1.0, 3.0), None, vessel_mm=(10, 5))
+    with pytest.raises(OSError, match=r"cannot write .*keep.h5 \(No space left on device"):
+        spec.save(out)
+    monkeypatch.undo()
+    assert _read(out) == before
+    assert not [n for n in os.listdir(tmp_path) if n.startswith(".tmp-")]
+
+
+def test_a_real_full_filesystem(tmp_path):
+    """The library build on a 900 KB tmpfs: parts fit, the library does not (root only)."""
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=860k", "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("needs root and tmpfs to make a small filesystem")
+    try:
+        code = ("import clumpcore as cc\nfrom concurrent.futures import ThreadPoolExecutor\n"
+                "with ThreadPoolExecutor(1) as ex:\n"
+                f"    cc.ClumpLibrary.build({str(mnt / 'l.h5')!r}, synthetic=600, seed=1, executor=ex, progress=False)\n")
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env=dict(os.environ, OMP_NUM_THREADS="1"))
+        assert r.returncode == 1, r.stderr[-2000:]            # an exception, not SIGSEGV (-11)
+        assert "No space left on device" in r.stderr
+        assert not [n for n in os.listdir(mnt) if n.startswith(".tmp-")]
+        assert os.path.isdir(mnt / "l.h5.parts")              # finished chunks kept: resumable
+    finally:
+        subprocess.run(["umount", str(mnt)])
+
+
+def test_new_files_honour_the_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        spec = cc.make_specimen(None, cc.RosinRammler(1.0, 3.0), None, vessel_mm=(10, 5))
+        spec.save(tmp_path / "s.h5")
+        assert os.stat(tmp_path / "s.h5").st_mode & 0o777 == 0o644
+        os.umask(0o077)
+        spec.save(tmp_path / "t.h5")
+        assert os.stat(tmp_path / "t.h5").st_mode & 0o777 == 0o600
+    finally:
+        os.umask(old)
