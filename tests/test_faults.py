@@ -216,3 +216,100 @@ def test_new_files_honour_the_umask(tmp_path):
         assert os.stat(tmp_path / "t.h5").st_mode & 0o777 == 0o600
     finally:
         os.umask(old)
+
+
+# ---- interrupted and concurrent builds --------------------------------------------------------
+def _grain_image(path, shapes):
+    import cv2
+
+    from clumpcore import synthetic
+
+    tiles = [synthetic.rasterize(s, d, margin=6) for s, d in shapes]
+    h = max(t.shape[0] for t in tiles)
+    img = np.zeros((h + 20, sum(t.shape[1] + 10 for t in tiles) + 10), np.uint8)
+    x = 10
+    for t in tiles:
+        img[10:10 + t.shape[0], x:x + t.shape[1]] = t
+        x += t.shape[1] + 10
+    cv2.imwrite(str(path), 255 * img)
+
+
+def test_resuming_after_the_sources_changed_is_refused(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from clumpcore import synthetic
+
+    src = tmp_path / "grains"
+    src.mkdir()
+    _grain_image(src / "a.png", [(synthetic.ellipse(1, b), 70) for b in (0.5, 0.6, 0.7, 0.8)])
+    _grain_image(src / "b.png", [(synthetic.rounded_polygon(n, rc=0.3), 70) for n in (3, 4, 5, 6)])
+    out = str(tmp_path / "lib.h5")
+    with ThreadPoolExecutor(1) as ex:
+        assert ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, _stop_after=1,
+                                  progress=False) is None                    # interrupted
+        # the folder changes under the interrupted build: b.png now holds other grains
+        _grain_image(src / "b.png", [(synthetic.rounded_polygon(n, rc=0.1), 70) for n in (3, 4, 5, 7)])
+        with pytest.raises(ValueError, match="grains changed since the interrupted build.*remove that folder"):
+            ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, progress=False)
+        assert not os.path.exists(out + ".lock")                             # the refusal let go of it
+        shutil.rmtree(out + ".parts")
+        lb = ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, progress=False)
+        assert len(lb) == 8
+        lb.close()
+
+
+def test_a_second_build_of_the_same_path_is_refused(tmp_path, capsys):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from clumpcore.cli import main
+    from clumpcore.library import _BuildLock
+
+    out = str(tmp_path / "lib.h5")
+    held = _BuildLock(out)                       # a build in progress (this process)
+    try:
+        with ThreadPoolExecutor(1) as ex:
+            with pytest.raises(RuntimeError, match=f"another build of {out} is running \\(pid {os.getpid()}"):
+                ClumpLibrary.build(out, synthetic=4, executor=ex, progress=False)
+        assert main(["library", "build", out, "--synthetic", "4"]) == 2
+        assert "another build" in capsys.readouterr().err
+    finally:
+        held.release()
+    # a lock file left by a killed build (no process holds it) does not block
+    with open(out + ".lock", "w") as f:
+        f.write("999999")
+    with ThreadPoolExecutor(1) as ex:
+        ClumpLibrary.build(out, synthetic=4, executor=ex, progress=False).close()
+    assert not os.path.exists(out + ".lock")
+
+
+def _running(pid) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_pool_workers_die_with_their_parent(tmp_path):
+    """The build's process pool: SIGKILL the parent, its workers must exit (not idle forever)."""
+    import signal
+    import time
+
+    code = ("import os, time\nfrom clumpcore.library import _process_pool\n"
+            "ex = _process_pool(2)\n"
+            "pids = {ex.submit(os.getpid).result() for _ in range(20)}\n"
+            "ex.submit(time.sleep, 60)\n"
+            "print(' '.join(map(str, sorted(pids))), flush=True)\n"
+            "time.sleep(120)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    workers = [int(v) for v in p.stdout.readline().split()]
+    p.stdout.close()
+    assert workers
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    deadline = time.time() + 10
+    alive = workers
+    while alive and time.time() < deadline:
+        time.sleep(0.1)
+        alive = [w for w in workers if _running(w)]
+    assert not alive, f"orphaned workers still alive: {alive}"

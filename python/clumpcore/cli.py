@@ -155,13 +155,18 @@ def cmd_demo(a) -> int:
     plot_library_map(lib, os.path.join(a.out, "library_map.png"))
     print(f"library: {len(lib)} clumps in {lib_path} ({100 * lib.coverage():.1f} % of the R-S map)")
     psd, shp, _ = preset("IB")
+    import warnings
+
+    # the demo library is small on purpose: its sparseness is reported below, not warned about
+    warnings.filterwarnings("ignore", message="the library is sparse")
     spec = make_specimen(lib, psd, shp, vessel_mm=(40, 20), porosity=0.2, seed=0)
     spec.save(os.path.join(a.out, "demo_specimen.h5"))
     plot_specimen(spec, psd, shp, os.path.join(a.out, "specimen.png"),
                   title=f"IB sand, 40 x 20 mm vessel: {spec.N} particles")
     ks = compare(spec, psd, shp)
     print(f"specimen: IB sand in a 40 x 20 mm vessel, {spec.N} particles; KS size {ks['ks_size_by_volume']:.3f}, "
-          f"R {ks['ks_R_by_number']:.3f}, S {ks['ks_S_by_number']:.3f}")
+          f"R {ks['ks_R_by_number']:.3f}, S {ks['ks_S_by_number']:.3f} (small library: "
+          f"{100 * spec.info['empty_mass']:.0f} % of the R-S target moved {spec.info['mean_shift']:.3f} on average)")
     lib.close()
 
     # DEM: the specimen's 80 largest clumps settled under gravity in a box

@@ -109,6 +109,84 @@ def _work_chunk(items, rp_dict, cp_dict):
     return recs, rej
 
 
+def _item_key(item) -> str:
+    """A work item's identity: a real grain's source, label and outline digest; a synthetic
+    grain's recipe."""
+    kind, p = item
+    if kind == "real":
+        o = np.asarray(p["outline"])
+        h = hashlib.sha1(np.round(o - o.min(0), 6).tobytes()).hexdigest()[:16]
+        return f"{p['source']}#{p['label']}:{h}"
+    return "synthetic:" + json.dumps(p, sort_keys=True)
+
+
+def _worker_init() -> None:
+    """Pool workers die with their parent (Linux): a killed build leaves no orphans behind."""
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGTERM)           # PR_SET_PDEATHSIG
+            if os.getppid() == 1:                   # the parent died before the call
+                os._exit(1)
+        except OSError:
+            pass
+
+
+def _process_pool(workers: int | None = None):
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1, initializer=_worker_init)
+
+
+class _BuildLock:
+    """An exclusive lock on ``<path>.lock`` for the life of one build or extension (flock: the
+    kernel drops it when the process dies, so a killed build never blocks the next one)."""
+
+    def __init__(self, path):
+        import fcntl
+
+        self.fd = None
+        self.path = os.fspath(path) + ".lock"
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.lseek(fd, 0, 0)
+                who = os.read(fd, 64).decode(errors="replace").strip() or "another process"
+                os.close(fd)
+                raise RuntimeError(f"another build of {os.fspath(path)} is running (pid {who}; lock "
+                                   f"{self.path}): wait for it, or stop it first") from None
+            try:    # the file may have been removed by a finishing build between open and lock
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self.fd = fd
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.path)
+        except FileNotFoundError:
+            pass
+        os.close(self.fd)
+        self.fd = None
+
+    def __del__(self):
+        self.release()
+
+
 def _save_part(path, recs, rej):
     """One finished chunk, written atomically."""
     n = len(recs)
@@ -187,65 +265,80 @@ class ClumpLibrary:
                "synthetic": int(synthetic), "seed": int(seed), "min_area": min_area, "diameter_px": diameter_px,
                "chunk": int(chunk), "targeted": int(targeted)}
         parts = path + ".parts"
-        os.makedirs(parts, exist_ok=True)
-        # a parts folder from a build with other settings must not be mixed in
-        stamp = os.path.join(parts, "settings.json")
-        settings = json.dumps(gen, sort_keys=True)
-        if os.path.exists(stamp):
-            with open(stamp) as f:
-                if f.read() != settings:
+        lock = _BuildLock(path)          # a second build of the same path stops here, named
+        try:
+            os.makedirs(parts, exist_ok=True)
+            # a parts folder from a build with other settings, or over other grains, must not be
+            # mixed in: the stamp holds the settings and a digest of the whole work list
+            stamp = os.path.join(parts, "settings.json")
+            real = [_item_key(it) for it in items if it[0] == "real"]
+            work = hashlib.sha1("\n".join(_item_key(it) for it in items).encode()).hexdigest()
+            mine = {"settings": gen, "work": work, "real": real}
+            if os.path.exists(stamp):
+                with open(stamp) as f:
+                    try:
+                        old = json.load(f)
+                    except ValueError:
+                        old = {}
+                if not isinstance(old, dict) or old.get("settings") != json.loads(json.dumps(gen)):
                     raise ValueError(f"{parts} holds an interrupted build with other settings; "
                                      "remove it or rerun with the same arguments")
-        else:
-            with open(stamp, "w") as f:
-                f.write(settings)
-        chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
-        part = lambda i: os.path.join(parts, f"chunk_{i:06d}.npz")  # noqa: E731
-        own = executor is None
-        if own:
-            from concurrent.futures import ProcessPoolExecutor
-
-            executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
-        budget = [_stop_after]
-        bar = tqdm(total=len(items) + targeted, desc="library", unit="grain",
-                   disable=(progress is False) or (progress is None and not isatty()))
-
-        def run(first, cs):
-            """Process chunks first.. first+len(cs)-1 that have no part file yet."""
-            todo = [i for i in range(len(cs)) if not os.path.exists(part(first + i))]
-            bar.update(sum(len(cs[i]) for i in range(len(cs)) if i not in todo))
-            if budget[0] is not None:
-                todo, budget[0] = todo[:budget[0]], max(0, budget[0] - len(todo))
-            futs = {i: executor.submit(_work_chunk, cs[i], rp_d, cp_d) for i in todo}
-            for i in todo:
-                recs, rej = futs[i].result()
-                _save_part(part(first + i), recs, rej)
-                bar.update(len(cs[i]))
-            return all(os.path.exists(part(first + i)) for i in range(len(cs)))
-
-        try:
-            complete = run(0, chunks)
-            if complete and targeted:
-                # second pass, aimed at the emptiest locations of the first pass (deterministic)
-                count = np.zeros((101, 101), int)
-                for i in range(len(chunks)):
-                    p = _load_part(part(i))
-                    np.add.at(count, (np.rint(100 * p["R"]).astype(int), np.rint(100 * p["S"]).astype(int)), 1)
-                cells = [(c[0] / 100, c[1] / 100) for c in np.argwhere(np.ones((81, 81), bool)) + [10, 20]]
-                cells.sort(key=lambda c: (count[int(round(100 * c[0])), int(round(100 * c[1]))], c))
-                more = [("synthetic", asdict(sp)) for sp in
-                        random_specs(targeted, seed=seed + 1, target=cells[:max(1, targeted)], diameter_px=diameter_px)]
-                chunks2 = [more[i:i + chunk] for i in range(0, len(more), chunk)]
-                complete = run(len(chunks), chunks2)
-                chunks = chunks + chunks2
-        finally:
-            bar.close()
+                if old.get("work") != work:
+                    a, b = set(old.get("real", [])), set(real)
+                    raise ValueError(f"the grains changed since the interrupted build in {parts}: {len(b - a)} new "
+                                     f"or modified, {len(a - b)} gone or modified (e.g. "
+                                     f"{next(iter(sorted(b - a) or sorted(a - b) or ['the synthetic list']))}); "
+                                     "its finished chunks would mix stale grains in: remove that folder to start over")
+            else:
+                with atomic_output(stamp, ".json") as tmp, open(tmp, "w") as f:
+                    json.dump(mine, f, sort_keys=True)
+            chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
+            part = lambda i: os.path.join(parts, f"chunk_{i:06d}.npz")  # noqa: E731
+            own = executor is None
             if own:
-                executor.shutdown()
-        if not complete:
-            return None  # interrupted on purpose (tests)
-        _assemble(path, [part(i) for i in range(len(chunks))], pre_rej, gen)
-        shutil.rmtree(parts, ignore_errors=True)
+                executor = _process_pool()
+            budget = [_stop_after]
+            bar = tqdm(total=len(items) + targeted, desc="library", unit="grain",
+                       disable=(progress is False) or (progress is None and not isatty()))
+
+            def run(first, cs):
+                """Process chunks first.. first+len(cs)-1 that have no part file yet."""
+                todo = [i for i in range(len(cs)) if not os.path.exists(part(first + i))]
+                bar.update(sum(len(cs[i]) for i in range(len(cs)) if i not in todo))
+                if budget[0] is not None:
+                    todo, budget[0] = todo[:budget[0]], max(0, budget[0] - len(todo))
+                futs = {i: executor.submit(_work_chunk, cs[i], rp_d, cp_d) for i in todo}
+                for i in todo:
+                    recs, rej = futs[i].result()
+                    _save_part(part(first + i), recs, rej)
+                    bar.update(len(cs[i]))
+                return all(os.path.exists(part(first + i)) for i in range(len(cs)))
+
+            try:
+                complete = run(0, chunks)
+                if complete and targeted:
+                    # second pass, aimed at the emptiest locations of the first pass (deterministic)
+                    count = np.zeros((101, 101), int)
+                    for i in range(len(chunks)):
+                        p = _load_part(part(i))
+                        np.add.at(count, (np.rint(100 * p["R"]).astype(int), np.rint(100 * p["S"]).astype(int)), 1)
+                    cells = [(c[0] / 100, c[1] / 100) for c in np.argwhere(np.ones((81, 81), bool)) + [10, 20]]
+                    cells.sort(key=lambda c: (count[int(round(100 * c[0])), int(round(100 * c[1]))], c))
+                    more = [("synthetic", asdict(sp)) for sp in
+                            random_specs(targeted, seed=seed + 1, target=cells[:max(1, targeted)], diameter_px=diameter_px)]
+                    chunks2 = [more[i:i + chunk] for i in range(0, len(more), chunk)]
+                    complete = run(len(chunks), chunks2)
+                    chunks = chunks + chunks2
+            finally:
+                bar.close()
+                if own:
+                    executor.shutdown()
+            if not complete:
+                return None  # interrupted on purpose (tests)
+            _assemble(path, [part(i) for i in range(len(chunks))], pre_rej, gen)
+            shutil.rmtree(parts, ignore_errors=True)
+        finally:
+            lock.release()
         return cls.open(path)
 
     @classmethod
@@ -260,17 +353,25 @@ class ClumpLibrary:
         grains are made with the library's own measurement and clump settings. Existing clumps
         keep their keys (new ones file after them). Writes ``out`` (default: ``path``, replaced
         atomically) and returns what the target's supply was before and after."""
-        from concurrent.futures import ProcessPoolExecutor
+        path = os.fspath(path)
+        out = path if out is None else os.fspath(out)
+        if per_cell < 1 or rounds < 1 or max_grains < 1:
+            raise ValueError("per_cell, rounds and max_grains must be >= 1")
+        lock = _BuildLock(out)
+        try:
+            return cls._extend(path, shape, out, per_cell, min_weight, rounds, max_grains, seed, executor,
+                               progress, name)
+        finally:
+            lock.release()
 
+    @classmethod
+    def _extend(cls, path, shape, out, per_cell, min_weight, rounds, max_grains, seed, executor, progress,
+                name) -> dict:
         from tqdm.auto import tqdm
 
         from .sampling import supply
         from .synthetic import aimed_specs
 
-        path = os.fspath(path)
-        out = path if out is None else os.fspath(out)
-        if per_cell < 1 or rounds < 1 or max_grains < 1:
-            raise ValueError("per_cell, rounds and max_grains must be >= 1")
         with cls.open(path) as lib:
             gen = json.loads(lib.attrs["parameters"])
             count = lib.counts()
@@ -282,7 +383,7 @@ class ClumpLibrary:
         new_parts, made, added = [], 0, 0
         own = executor is None
         if own:
-            executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+            executor = _process_pool()
         bar = tqdm(desc=f"extend {name or 'library'}", unit="grain",
                    disable=(progress is False) or (progress is None and not isatty()))
         try:

@@ -164,11 +164,15 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
                     os.unlink(err_path)
                 with open(res_path) as f:
                     rows.append(_row(soil, seed, json.load(f), drawn))
+                r = rows[-1]
+                _say(progress, f"    done in {(r['wall_s'] or 0) / 60:.1f} min: N {r['N']}, n {r['n']:.3f}, "
+                               f"phi_p {r['phi_p']:.1f}, psi_p {r['psi_p']:.1f}")
             except (dem.SimulationError, ValueError) as e:
                 _write_json(err_path, {"error": f"{type(e).__name__}: {e}",
                                        "traceback": traceback.format_exc()})
                 rows.append({"soil": soil, "seed": seed, "status": f"failed: {e}", **SOIL_TABLE.get(soil, {}),
                              **drawn})
+                _say(progress, f"    failed: {e}")
             summary = summarize(rows, plan)
             _write_summary(out, summary)
         summary = summarize(rows, plan)
