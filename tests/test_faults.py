@@ -313,3 +313,131 @@ def test_pool_workers_die_with_their_parent(tmp_path):
         time.sleep(0.1)
         alive = [w for w in workers if _running(w)]
     assert not alive, f"orphaned workers still alive: {alive}"
+
+
+# ---- the command line: one line and a non-zero exit, never a traceback -------------------------
+def _cli(*args, env=None, timeout=300):
+    r = subprocess.run([sys.executable, "-m", "clumpcore.cli", *map(str, args)], capture_output=True, text=True,
+                       env=dict(os.environ, OMP_NUM_THREADS="1", **(env or {})), timeout=timeout)
+    return r.returncode, r.stdout, r.stderr
+
+
+def _one_line_error(code, err, what):
+    assert code == 2, err
+    assert "Traceback" not in err, err
+    lines = [ln for ln in err.strip().splitlines() if ln.startswith("clumpcore")]
+    assert len(lines) == 1 and what in lines[0], err
+
+
+@pytest.fixture(scope="module")
+def grain_folder(tmp_path_factory):
+    from clumpcore import synthetic
+
+    d = tmp_path_factory.mktemp("cli_grains")
+    _grain_image(d / "good.png", [(synthetic.ellipse(1, 0.6), 80), (synthetic.rounded_polygon(5, rc=0.3), 80)])
+    import cv2
+
+    cv2.imwrite(str(d / "blank.png"), np.zeros((40, 40), np.uint8))
+    (d / "text.png").write_text("not an image")
+    (d / "bad.geojson").write_text('{"type": "FeatureCollection", "features": [{"geometry": [1, 2]}, '
+                                   '{"geometry": {"type": "Polygon", "coordinates": []}}, '
+                                   '{"geometry": {"type": "Polygon", "coordinates": [[[0, 0], [1]]]}}]}')
+    return d
+
+
+def test_cli_skips_unreadable_files_in_a_folder_and_strict_stops(grain_folder):
+    code, out, err = _cli("measure", grain_folder)
+    assert code == 0, err
+    assert json.loads(out.strip().splitlines()[-1])["grains"] == 2
+    for name in ("blank.png", "text.png"):
+        assert f"skipped {name}: file skipped" in err
+    assert "geometry is list, not Polygon" in err and "no coordinate rings" in err
+    assert "not all numbers of equal dimension" in err
+    code, out, err = _cli("measure", grain_folder, "--strict")
+    _one_line_error(code, err, "blank.png")
+
+
+def test_cli_checks_outputs_before_the_work(grain_folder, tmp_path):
+    code, _, err = _cli("measure", grain_folder / "good.png", "--csv", tmp_path)
+    _one_line_error(code, err, "is a folder, not a file")
+    code, _, err = _cli("library", "build", tmp_path, "--synthetic", "5000")
+    _one_line_error(code, err, "is a folder, not a file")
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = _cli("demo", "--quick", "--out", f)
+    _one_line_error(code, err, "exists and is not a folder")
+    code, _, err = _cli("measure", grain_folder / "good.png", "--csv", f / "t.csv")
+    _one_line_error(code, err, "cannot be created")
+
+
+def test_cli_on_a_read_only_filesystem(grain_folder, tmp_path):
+    mnt = tmp_path / "ro"
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("needs root and tmpfs to make a read-only filesystem")
+    try:
+        for args in (("measure", grain_folder / "good.png", "--csv", mnt / "t.csv"),
+                     ("measure", grain_folder / "good.png", "--plot", mnt / "p"),
+                     ("library", "build", mnt / "l.h5", "--synthetic", "4"),
+                     ("demo", "--quick", "--out", mnt / "demo")):
+            code, _, err = _cli(*args)
+            _one_line_error(code, err, "cannot write in")
+    finally:
+        subprocess.run(["umount", str(mnt)])
+
+
+def test_cli_names_bad_parameters(tmp_path):
+    code, _, err = _cli("specimen", "--preset", "IB", "--out", tmp_path / "s.h5")
+    _one_line_error(code, err, "needs a library")
+    code, _, err = _cli("specimen", "--D", "1", "--lam", "0.001", "--out", tmp_path / "s.h5")
+    _one_line_error(code, err, "floating-point range")
+    code, _, err = _cli("specimen", "--D", "1", "--lam", "3", "--width-mm", "0.1", "--height-mm", "0.1",
+                        "--out", tmp_path / "s.h5")
+    _one_line_error(code, err, "holds no particle")
+    code, _, err = _cli("library", "build", tmp_path / "l.h5", "--synthetic", "-3")
+    _one_line_error(code, err, "synthetic must be a whole number >= 0, got -3")
+    assert not os.path.exists(tmp_path / "l.h5")
+
+
+def test_cli_measure_never_prints_invalid_json(tmp_path):
+    import cv2
+
+    # a grain too small to measure anything but the size: R undefined everywhere -> null, not NaN
+    img = np.zeros((40, 40), np.uint8)
+    cv2.circle(img, (20, 20), 6, 255, -1)
+    cv2.imwrite(str(tmp_path / "tiny.png"), img)
+    code, out, err = _cli("measure", tmp_path / "tiny.png", "--min-area", "10")
+    if code == 0:
+        summary = json.loads(out.strip().splitlines()[-1])      # strict JSON: NaN would fail here
+        assert summary["grains"] >= 1
+    else:
+        _one_line_error(code, err, "could be measured")
+
+
+def test_ctrl_c_exits_130_quietly(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "l.h5"
+    p = subprocess.Popen([sys.executable, "-m", "clumpcore.cli", "library", "build", str(out), "--synthetic", "20000"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=dict(os.environ, OMP_NUM_THREADS="1"))
+    deadline = time.time() + 60
+    while not list((tmp_path).glob("l.h5.parts/chunk_*")) and time.time() < deadline:
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err[-3000:]
+    assert "Traceback" not in err and len(err) < 600, err[-3000:]
+    assert "interrupted" in err
+    assert list(tmp_path.glob("l.h5.parts/chunk_*"))        # finished chunks kept for the rerun
+
+
+def test_huge_dense_outlines_measure_in_linear_time():
+    # 200,000 vertices: the minimum-area rectangle is a linear sweep now (it was quadratic: 20 s
+    # at 100,000); no timing is asserted, but the quadratic search would take minutes here
+    t = np.linspace(0, 2 * np.pi, 200_000, endpoint=False)
+    m = cc.measure(np.column_stack([300 * np.cos(t), 150 * np.sin(t)]))
+    assert m.S_box == pytest.approx(0.5, abs=1e-6)
+    assert m.d == pytest.approx(2 * np.sqrt(300 * 150), rel=1e-6)

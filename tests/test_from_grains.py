@@ -13,6 +13,8 @@ from clumpcore import synthetic
 from clumpcore.specimen import from_grains, make_specimen
 
 PX = 0.02   # mm per pixel
+# the test libraries are small on purpose (the sparse-library warning is tested in test_specimen)
+pytestmark = pytest.mark.filterwarnings("ignore:the library is sparse")
 
 
 def _canvas(path, shapes):

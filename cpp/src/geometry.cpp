@@ -163,27 +163,33 @@ Polygon convex_hull(const Polygon& in) {
   return h;
 }
 
-Rect min_area_rect(const Polygon& hull) {
-  // the optimal rectangle has one side on a hull edge; for each edge direction project all
-  // hull vertices (O(h^2) is fine for grain hulls, which have at most a few hundred vertices)
+Rect min_area_rect(const Polygon& hull_in) {
+  // The optimal rectangle has one side on a hull edge (Freeman & Shapira). Rotating calipers:
+  // for edge i the extreme vertices along the edge (max r, min l) and along its inward normal
+  // (max t) only move forward as i goes round, so the whole sweep is O(h).
+  const size_t n = hull_in.size();
+  if (n < 3) throw InputError("hull has fewer than 3 vertices");
+  Polygon hull = hull_in;
+  if (signed_area(hull) < 0) std::reverse(hull.begin(), hull.end());  // counter-clockwise
+  auto nxt = [n](size_t k) { return (k + 1) % n; };
   Rect best;
   double best_area = INFINITY;
-  const size_t n = hull.size();
-  if (n < 3) throw InputError("hull has fewer than 3 vertices");
+  size_t r = 0, t = 0, l = 0;
+  bool started = false;
   for (size_t i = 0; i < n; ++i) {
-    Vec2 e = hull[(i + 1) % n] - hull[i];
+    Vec2 e = hull[nxt(i)] - hull[i];
     const double len = e.norm();
     if (len == 0) continue;
     e /= len;
-    const Vec2 nrm(-e.y(), e.x());
-    double lo = INFINITY, hi = -INFINITY, lo2 = INFINITY, hi2 = -INFINITY;
-    for (const Vec2& v : hull) {
-      const double s = v.dot(e), t = v.dot(nrm);
-      lo = std::min(lo, s);
-      hi = std::max(hi, s);
-      lo2 = std::min(lo2, t);
-      hi2 = std::max(hi2, t);
-    }
+    const Vec2 nrm(-e.y(), e.x());  // inward for a counter-clockwise hull
+    if (!started) r = i;  // first edge: start each caliper from the one before it
+    for (size_t k = 0; k < n && hull[nxt(r)].dot(e) >= hull[r].dot(e); ++k) r = nxt(r);
+    if (!started) t = r;
+    for (size_t k = 0; k < n && hull[nxt(t)].dot(nrm) >= hull[t].dot(nrm); ++k) t = nxt(t);
+    if (!started) l = t, started = true;
+    for (size_t k = 0; k < n && hull[nxt(l)].dot(e) <= hull[l].dot(e); ++k) l = nxt(l);
+    const double lo = hull[l].dot(e), hi = hull[r].dot(e);
+    const double lo2 = hull[i].dot(nrm), hi2 = hull[t].dot(nrm);
     const double area = (hi - lo) * (hi2 - lo2);
     if (area < best_area) {
       best_area = area;

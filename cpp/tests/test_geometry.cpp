@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <random>
 
 #include "clumpcore/geometry.hpp"
 
@@ -38,6 +39,52 @@ TEST_CASE("min-area rectangle and enclosing circle of a rotated rectangle") {
   CHECK(r.angle == doctest::Approx(0.7).epsilon(1e-12));
   const Circle c = min_enclosing_circle(p);
   CHECK(c.r == doctest::Approx(std::hypot(2.0, 0.5)).epsilon(1e-12));
+}
+
+TEST_CASE("rotating-calipers min-area rectangle equals the all-edges search on random hulls") {
+  // the reference: every hull edge against every vertex, O(h^2)
+  auto brute = [](const Polygon& hull) {
+    double best = INFINITY, wid = 0, len = 0;
+    for (size_t i = 0; i < hull.size(); ++i) {
+      Vec2 e = hull[(i + 1) % hull.size()] - hull[i];
+      if (e.norm() == 0) continue;
+      e.normalize();
+      const Vec2 nrm(-e.y(), e.x());
+      double lo = INFINITY, hi = -INFINITY, lo2 = INFINITY, hi2 = -INFINITY;
+      for (const Vec2& v : hull)
+        lo = std::min(lo, v.dot(e)), hi = std::max(hi, v.dot(e)), lo2 = std::min(lo2, v.dot(nrm)),
+        hi2 = std::max(hi2, v.dot(nrm));
+      if ((hi - lo) * (hi2 - lo2) < best)
+        best = (hi - lo) * (hi2 - lo2), wid = std::min(hi - lo, hi2 - lo2), len = std::max(hi - lo, hi2 - lo2);
+    }
+    return std::pair{wid, len};
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int m = 3 + trial % 60 * (trial % 7 == 0 ? 20 : 1);
+    const double sx = 0.2 + std::fabs(u(rng)), rot = 3 * u(rng);
+    Polygon pts;
+    for (int k = 0; k < m; ++k) {
+      const double x = u(rng) * sx, y = u(rng);
+      pts.push_back(Vec2(std::cos(rot) * x - std::sin(rot) * y, std::sin(rot) * x + std::cos(rot) * y));
+    }
+    Polygon h = convex_hull(pts);
+    if (h.size() < 3) continue;
+    if (trial % 2) std::reverse(h.begin(), h.end());  // either orientation
+    std::rotate(h.begin(), h.begin() + trial % h.size(), h.end());
+    const Rect r = min_area_rect(h);
+    const auto [w, l] = brute(h);
+    CHECK(r.width * r.length == doctest::Approx(w * l).epsilon(1e-12));
+    CHECK(r.width == doctest::Approx(w).epsilon(1e-9));
+  }
+  // a million-vertex hull (a dense circle) is now a linear sweep: the exact square of side 2
+  Polygon circle;
+  const int big = 1000000;
+  for (int k = 0; k < big; ++k) circle.push_back(Vec2(std::cos(2 * M_PI * k / big), std::sin(2 * M_PI * k / big)));
+  const Rect r = min_area_rect(circle);
+  CHECK(r.width == doctest::Approx(2).epsilon(1e-9));
+  CHECK(r.length == doctest::Approx(2).epsilon(1e-9));
 }
 
 TEST_CASE("tie-averaged sphericity: plain minimum at sigma 0, rotation invariant, small-angle bias") {

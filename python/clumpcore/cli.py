@@ -28,6 +28,39 @@ def _write_csv_atomic(path: str, rows: list) -> None:
                         for k, v in r.items()})
 
 
+def _reason_class(why: str) -> str:
+    """The kind of a rejection reason (its text up to the first number or colon)."""
+    import re
+
+    return re.split(r"[:(0-9]", str(why), maxsplit=1)[0].strip() or str(why)
+
+
+def check_output_file(path: str, what: str) -> None:
+    """Before long work: an output file must not be a folder, and its folder must be writable."""
+    if os.path.isdir(path):
+        raise ValueError(f"{what}: {path} is a folder, not a file")
+    d = os.path.dirname(os.path.abspath(path))
+    while not os.path.exists(d):
+        d = os.path.dirname(d)
+    if not os.path.isdir(d):
+        raise ValueError(f"{what}: {d} is a file, so {path} cannot be created")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise PermissionError(f"{what}: cannot write in {d} (permission denied)")
+
+
+def check_output_dir(path: str, what: str) -> None:
+    """Before long work: an output folder must be a folder (or creatable) and writable."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"{what}: {path} exists and is not a folder")
+    d = os.path.abspath(path)
+    while not os.path.exists(d):
+        d = os.path.dirname(d)
+    if not os.path.isdir(d):
+        raise ValueError(f"{what}: {d} is a file, so {path} cannot be created")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise PermissionError(f"{what}: cannot write in {d} (permission denied)")
+
+
 def _params_from_args(a):
     from .shape import params
 
@@ -69,9 +102,9 @@ def _read_inputs(a, what: str):
     """Grains of the command's paths; each skipped grain is reported on stderr."""
     from .image import read_grains
 
-    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area)
+    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area, strict=getattr(a, "strict", False))
     for src, lab, why in gs.skipped:
-        print(f"skipped {os.path.basename(src)}#{lab}: {why}", file=sys.stderr)
+        print(f"skipped {os.path.basename(src)}{'' if lab < 0 else f'#{lab}'}: {why}", file=sys.stderr)
     if not gs.grains:
         raise ValueError(f"no grain to {what} in the input (see the skipped lines above)")
     return gs
@@ -81,11 +114,17 @@ def cmd_measure(a) -> int:
     from .plots import plot_distribution, plot_measurement
     from .shape import measure_many
 
+    if a.csv:
+        check_output_file(a.csv, "--csv")
+    if a.plot:
+        check_output_dir(a.plot, "--plot")
     gs = _read_inputs(a, "measure")
     ms, errors = measure_many(gs.grains, _params_from_args(a), threads=a.threads)
     for i, src, lab, msg in errors:
         print(f"failed {os.path.basename(src)}#{lab}: {msg}", file=sys.stderr)
     good = [m for m in ms if m is not None]
+    if not good:
+        raise ValueError(f"none of the {len(gs.grains)} grains could be measured (see the failed lines above)")
     rows = [m.row() for m in good]
     if a.csv:
         _write_csv_atomic(a.csv, rows)
@@ -102,11 +141,13 @@ def cmd_measure(a) -> int:
         plot_distribution(good, os.path.join(a.plot, "distribution.png"))
     R = np.array([m.R for m in good])
     S = np.array([m.S for m in good])
+    defined = R[np.isfinite(R)]
     summary = {"grains": len(good), "skipped": len(gs.skipped), "failed": len(errors),
-               "R_mean": float(np.nanmean(R)), "R_std": float(np.nanstd(R)),
+               "R_mean": float(defined.mean()) if len(defined) else None,
+               "R_std": float(defined.std()) if len(defined) else None,
                "R_undefined": int(np.isnan(R).sum()),
                "S_mean": float(S.mean()), "S_std": float(S.std())}
-    print(json.dumps(summary))
+    print(json.dumps(summary, allow_nan=False))
     return 0
 
 
@@ -119,6 +160,7 @@ def cmd_demo(a) -> int:
     from .shape import measure
     from .synthetic import example_grains, rasterize
 
+    check_output_dir(a.out, "--out")
     os.makedirs(a.out, exist_ok=True)
     rows = []
     for i, (shape, dpx) in enumerate(example_grains()):
@@ -216,8 +258,16 @@ def cmd_clump(a) -> int:
 
     rp = params(**_param_overrides(a))   # (--max-dev here is the clump's, not the roundness one)
     gs = _read_inputs(a, "clump")
+    failed = []
     for i, g in enumerate(gs.grains):
-        c = make_clump(g, ar=a.ar, max_dev=a.max_dev or None, roundness=rp)
+        try:
+            c = make_clump(g, ar=a.ar, max_dev=a.max_dev or None, roundness=rp)
+        except (ValueError, RuntimeError) as e:
+            if a.strict:
+                raise
+            failed.append((g, e))
+            print(f"failed {os.path.basename(g.source)}#{g.label}: {e}", file=sys.stderr)
+            continue
         print(json.dumps({"source": g.source, "label": g.label, "n_c": c.n_c, "n_corner": c.n_corner,
                           "ar": round(c.ar, 5), "hausdorff": round(c.hausdorff, 5),
                           "R_grain": c.R_grain, "S_grain": c.S_grain, "R": c.R, "S": c.S}))
@@ -225,6 +275,10 @@ def cmd_clump(a) -> int:
             path = a.plot if len(gs.grains) == 1 else f"{os.path.splitext(a.plot)[0]}_{i:04d}.png"
             os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
             plot_clump(c, path, g.outline)
+    if failed:
+        print(f"{len(failed)} of {len(gs.grains)} grains could not be clumped (listed above)", file=sys.stderr)
+        if len(failed) == len(gs.grains):
+            return 1
     return 0
 
 
@@ -252,9 +306,17 @@ def cmd_library(a) -> int:
                 a.synthetic, a.targeted = 50_000, 50_000
             print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
                   f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
+        check_output_file(a.path, "library path")
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
-                                 seed=a.seed, ar=a.ar, chunk=a.chunk,
+                                 seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
                                  roundness=params(**_param_overrides(a)))
+        rej = lib.rejected()
+        if rej:
+            from collections import Counter
+
+            why = Counter(_reason_class(r[2]) for r in rej)
+            print(f"{len(rej)} grains left out: " + "; ".join(f"{n} {k}" for k, n in why.most_common()) +
+                  f" (every one with its reason: clumpcore library info {a.path} --rejected)", file=sys.stderr)
         if a.default:
             from .shear.run import extend_for_presets
 
@@ -291,6 +353,10 @@ def cmd_library(a) -> int:
         return 0
     lib = ClumpLibrary.open(a.path)
     if a.action == "info":
+        if a.rejected:
+            for src, lab, why in lib.rejected():
+                print(json.dumps({"source": src, "label": lab, "reason": why}))
+            return 0
         if a.preset:
             from .sampling import supply
             from .specimen import preset
@@ -313,6 +379,7 @@ def cmd_library(a) -> int:
                           "rejected": len(lib.rejected()), "format_version": int(lib.attrs["format_version"]),
                           "created": str(lib.attrs["created"])}))
         return 0
+    check_output_dir(a.out, "--out")
     os.makedirs(a.out, exist_ok=True)
     plot_library_map(lib, os.path.join(a.out, "library_map.png"))
     plot_library_histograms(lib, os.path.join(a.out, "library_histograms.png"))
@@ -355,6 +422,7 @@ def cmd_specimen(a) -> int:
         return _shear_from_grains(a, soil)
     if shape is not None and a.library is None:
         raise ValueError("a specimen of clumps needs a library: give its path")
+    check_output_file(a.out, "--out")
     lib = ClumpLibrary.open(a.library) if shape is not None else None
     spec = make_specimen(lib, psd, shape, vessel_mm=(a.width_mm, a.height_mm), porosity=a.porosity,
                          seed=a.seed, d_cut_mm=a.d_cut_mm if a.d_cut_mm is not None else extra.get("d_cut_mm"))
@@ -373,6 +441,7 @@ def _shear_from_grains(a, soil) -> int:
     from .shear.run import open_default_library
     from .specimen import compare, make_specimen
 
+    check_output_dir(a.shear, "--shear")
     cfg = ShearConfig(preset="from-grains", state=a.state, scale=a.scale, seed=a.seed, porosity=a.porosity)
     L, H = (v * cfg.scale for v in cfg.box_mm)
     lib = ClumpLibrary.open(a.library) if a.library else open_default_library()
@@ -398,6 +467,7 @@ def cmd_shear(a) -> int:
     """A direct shear test of a preset soil (or its continuation with --resume)."""
     from .shear import ShearConfig, run_test
 
+    check_output_dir(a.out, "--out")
     if a.resume:
         ds = run_test(None, out=a.out, resume=True)
     else:
@@ -431,6 +501,7 @@ def cmd_study(a) -> int:
     for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm"):
         if getattr(a, name, None) is not None:
             over[name] = getattr(a, name)
+    check_output_dir(a.out, "--out")
     s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
                   overrides=over)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
@@ -449,6 +520,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     m.add_argument("--min-area", dest="min_area", type=float, default=100.0, help="pixels")
     m.add_argument("--threads", type=int, default=0, help="0: all cores")
+    m.add_argument("--strict", action="store_true", help="stop at the first unreadable file")
     _add_param_args(m)
     m.set_defaults(func=cmd_measure)
     c = sub.add_parser("clump", help="turn grains into corner-preserving clumps")
@@ -459,6 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plot", help="picture path (one grain) or prefix (several)")
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
+    c.add_argument("--strict", action="store_true", help="stop at the first unreadable file or failed grain")
     c.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="any roundness parameter (README table); repeatable")
     c.set_defaults(func=cmd_clump)
@@ -472,6 +545,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--ar", type=float, default=0.995)
     b.add_argument("--chunk", type=int, default=64)
+    b.add_argument("--min-area", type=float, default=2000.0,
+                   help="real grains under this many pixels are left out (roundness unreliable below ~50 px)")
+    b.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     b.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="any roundness parameter (README table); repeatable")
     b.add_argument("--default", action="store_true",
@@ -479,6 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "plus the real grains of ../shared/data/grains when present")
     i = lsub.add_parser("info")
     i.add_argument("path")
+    i.add_argument("--rejected", action="store_true", help="list every grain left out, with its reason")
     i.add_argument("--preset", action="append", choices=list(PRESETS),
                    help="report how well the library supplies this soil's R-S distribution (repeatable)")
     ex = lsub.add_parser("extend", help="add grains aimed at the R-S locations a soil needs but finds empty")
@@ -576,8 +653,14 @@ def main(argv=None) -> int:
     a = build_parser().parse_args(argv)
     try:
         return a.func(a)
-    except (ValueError, FileNotFoundError, RuntimeError, KeyError) as e:
-        print(f"clumpcore {a.cmd}: error: {e}", file=sys.stderr)
+    except (ValueError, OSError, RuntimeError, KeyError, OverflowError) as e:
+        # OSError covers missing, unwritable and full outputs (PermissionError, IsADirectoryError,
+        # FileExistsError, ENOSPC): one line naming the problem, no traceback
+        msg = str(e) if not isinstance(e, KeyError) else str(e.args[0]) if e.args else "key error"
+        print(f"clumpcore {a.cmd}: error: {msg}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"clumpcore {a.cmd}: error: out of memory (the job is too large for this machine)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"clumpcore {a.cmd}: interrupted", file=sys.stderr)

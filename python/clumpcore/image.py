@@ -8,6 +8,7 @@ listed in ``GrainSet.skipped`` with the reason.
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,6 +109,34 @@ def _holes(crop: np.ndarray) -> np.ndarray:
     return (filled == 0)[1:-1, 1:-1]
 
 
+def _check_min_area(min_area) -> None:
+    if not (isinstance(min_area, (int, float, np.integer, np.floating)) and math.isfinite(min_area)
+            and min_area >= 0):
+        raise ValueError(f"min_area must be a number >= 0 (pixels), got {min_area!r}")
+
+
+def _binary(fg, source: str = "") -> np.ndarray:
+    """A 0/1 uint8 copy of a mask: booleans as they are, integers nonzero = grain; floats must be
+    0 or 1 (a float mask of other values, e.g. a probability map, is refused: threshold it)."""
+    a = np.asarray(fg)
+    name = source or "mask"
+    if a.ndim != 2 or a.size == 0:
+        raise ValueError(f"{name}: mask must be a non-empty 2-D array, got shape {a.shape}")
+    if a.dtype == bool:
+        return np.ascontiguousarray(a, dtype=np.uint8)
+    if a.dtype.kind not in "biuf":
+        raise ValueError(f"{name}: mask must hold numbers or booleans, got dtype {a.dtype}")
+    if a.dtype.kind == "f":
+        if not np.isfinite(a).all():
+            raise ValueError(f"{name}: mask has NaN or infinite values")
+        odd = (a != 0) & (a != 1)
+        if odd.any():
+            v = float(a[odd].flat[0])
+            raise ValueError(f"{name}: mask is not binary (values such as {v:g} besides 0 and 1); "
+                             "threshold it first, e.g. mask > 0.5")
+    return np.ascontiguousarray(a != 0, dtype=np.uint8)
+
+
 def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
                      connectivity: int = 8, tolerance: float = 0.0,
                      max_hole_px: float = 4) -> GrainSet:
@@ -118,9 +147,8 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
     """
     import cv2
 
-    fg = np.ascontiguousarray(fg, dtype=np.uint8)
-    if fg.ndim != 2 or fg.size == 0:
-        raise ValueError(f"{source or 'mask'}: mask must be a non-empty 2-D array")
+    fg = _binary(fg, source)
+    _check_min_area(min_area)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=connectivity)
     out = GrainSet()
     h, w = fg.shape
@@ -215,23 +243,46 @@ def _read_geojson(path: str, min_area: float) -> GrainSet:
     try:
         with open(path, encoding="utf-8") as f:
             doc = json.load(f)
-    except json.JSONDecodeError as e:
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ValueError(f"{path}: not valid JSON ({e})") from None
-    feats = doc.get("features", [doc]) if isinstance(doc, dict) else []
+    if isinstance(doc, dict) and doc.get("type") == "FeatureCollection":
+        feats = doc.get("features")
+        if not isinstance(feats, list):
+            raise ValueError(f"{path}: FeatureCollection without a list of features")
+    elif isinstance(doc, dict):
+        feats = [doc]
+    else:
+        raise ValueError(f"{path}: GeoJSON must be an object (a FeatureCollection, Feature or Polygon), "
+                         f"got {type(doc).__name__}")
     out = GrainSet()
     for i, ft in enumerate(feats):
         geom = ft.get("geometry", ft) if isinstance(ft, dict) else None
-        if not geom or geom.get("type") != "Polygon":
-            out.skipped.append((path, i, f"geometry is {geom.get('type') if geom else None}, not Polygon"))
+        kind = geom.get("type") if isinstance(geom, dict) else type(geom).__name__
+        if not isinstance(geom, dict) or kind != "Polygon":
+            out.skipped.append((path, i, f"geometry is {kind}, not Polygon"))
             continue
-        rings = geom.get("coordinates", [])
+        rings = geom.get("coordinates")
+        if not isinstance(rings, list) or not rings:
+            out.skipped.append((path, i, "Polygon has no coordinate rings"))
+            continue
         if len(rings) > 1:
             out.skipped.append((path, i, "has a hole (polygon with inner rings)"))
             continue
-        ring = np.asarray(rings[0], float)
+        try:
+            ring = np.asarray(rings[0], float)
+        except (ValueError, TypeError):
+            out.skipped.append((path, i, "ring positions are not all numbers of equal dimension"))
+            continue
+        if ring.ndim != 2 or ring.shape[1] < 2:
+            out.skipped.append((path, i, f"ring positions must be [x, y] (or [x, y, z]) pairs, got shape {ring.shape}"))
+            continue
+        ring = ring[:, :2]                      # GeoJSON positions may carry an altitude
+        if not np.isfinite(ring).all():
+            out.skipped.append((path, i, "ring has non-finite coordinates"))
+            continue
         if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
             ring = ring[:-1]
-        if ring.ndim != 2 or ring.shape[0] < 3:
+        if ring.shape[0] < 3:
             out.skipped.append((path, i, "ring has fewer than 3 points"))
             continue
         x, y = ring[:, 0], ring[:, 1]
@@ -240,12 +291,12 @@ def _read_geojson(path: str, min_area: float) -> GrainSet:
             out.skipped.append((path, i, f"too small: {area:.0f} px < min_area {min_area:g} px"))
             continue
         x0, y0 = x.min(), y.min()
-        out.grains.append(Grain(ring, path, i, (x0, y0, x.max() - x0, y.max() - y0), float(area)))
+        out.grains.append(Grain(np.ascontiguousarray(ring), path, i, (x0, y0, x.max() - x0, y.max() - y0), float(area)))
     return out
 
 
 def read_grains(paths, kind: str = "auto", min_area: float = 100,
-                tolerance: float = 0.0) -> GrainSet:
+                tolerance: float = 0.0, strict: bool = False) -> GrainSet:
     """Read grains from files or folders.
 
     ``paths``: a path or an iterable of paths (images, ``.geojson``/``.json``, folders of
@@ -253,11 +304,16 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
     recognised, anything else is a single- or multi-grain image of either polarity, binary or
     thresholded with Otsu), ``image``, ``mask012`` or ``labels`` (each nonzero value is one
     grain). Grains under ``min_area`` pixels, touching the border or with holes are skipped
-    with a reason (see ``GrainSet.skipped``).
+    with a reason (see ``GrainSet.skipped``). A file that cannot be read (not an image, blank,
+    malformed GeoJSON) is skipped the same way, as label -1 with its reason, when it is one of
+    several; with ``strict`` (or when it is the only input) its error stops the read.
     """
+    _check_min_area(min_area)
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]
+    paths = list(paths)
     out = GrainSet()
+    lenient = not strict and (len(paths) > 1 or any(Path(p).is_dir() for p in paths))
     for p in paths:
         p = Path(p)
         if p.is_dir():
@@ -265,11 +321,17 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
                            if q.suffix.lower() in IMAGE_SUFFIXES | {".geojson", ".json"})
             if not files:
                 raise ValueError(f"{p}: folder has no image or GeoJSON files")
-            out.extend(read_grains(files, kind, min_area, tolerance))
+            out.extend(read_grains(files, kind, min_area, tolerance, strict=strict))
         elif not p.exists():
             raise FileNotFoundError(f"{p}: no such file or folder")
-        elif p.suffix.lower() in (".geojson", ".json"):
-            out.extend(_read_geojson(str(p), min_area))
         else:
-            out.extend(_read_image(str(p), kind, min_area, tolerance))
+            try:
+                if p.suffix.lower() in (".geojson", ".json"):
+                    out.extend(_read_geojson(str(p), min_area))
+                else:
+                    out.extend(_read_image(str(p), kind, min_area, tolerance))
+            except ValueError as e:
+                if not lenient:
+                    raise
+                out.skipped.append((str(p), -1, f"file skipped: {e}"))
     return out

@@ -121,10 +121,12 @@ def _item_key(item) -> str:
 
 
 def _worker_init() -> None:
-    """Pool workers die with their parent (Linux): a killed build leaves no orphans behind."""
+    """Pool workers die with their parent (Linux): a killed build leaves no orphans behind; and
+    they leave Ctrl-C to the parent (one quiet exit instead of a traceback per worker)."""
     import signal
     import sys
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         import ctypes
 
@@ -210,11 +212,11 @@ def _load_part(path):
         return {k: z[k] for k in z.files}
 
 
-def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None):
+def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None, kind="auto"):
     """Deterministic work list: real grains (duplicates dropped) then synthetic recipes."""
     items, rejected, seen = [], [], {}
     if sources:
-        gs = read_grains(sources, min_area=min_area)
+        gs = read_grains(sources, kind=kind, min_area=min_area)
         rejected.extend((s, int(lab), why) for s, lab, why in gs.skipped)
         for g in gs.grains:
             h = hashlib.sha1(np.round(g.outline - g.outline.min(0), 6).tobytes()).hexdigest()
@@ -237,7 +239,7 @@ class ClumpLibrary:
     @classmethod
     def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
-              diameter_px: int = 112, roundness=None, targeted: int = 0,
+              diameter_px: int = 112, roundness=None, targeted: int = 0, kind: str = "auto",
               _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
@@ -249,7 +251,17 @@ class ClumpLibrary:
 
         ``targeted``: that many more synthetic grains aimed at the least filled map locations
         of R 0.1-0.9, S 0.2-1.0 after the first pass (their measured R and S still decide
-        where they are filed)."""
+        where they are filed).
+
+        ``min_area``: real grains smaller than this many pixels (default 2000, d ~ 50 px) are
+        not filed: below that the roundness of a raster grain is unreliable (bench/RESULTS.md,
+        accuracy against size). ``kind``: how images are read (see ``read_grains``). Every grain
+        left out is listed with its reason in the library (``rejected()``)."""
+        for name, v in (("synthetic", synthetic), ("targeted", targeted)):
+            if not (isinstance(v, (int, np.integer)) and v >= 0):
+                raise ValueError(f"{name} must be a whole number >= 0, got {v!r}")
+        if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
+            raise ValueError(f"chunk must be a whole number >= 1, got {chunk!r}")
         from tqdm.auto import tqdm
 
         path = os.fspath(path)
@@ -258,7 +270,7 @@ class ClumpLibrary:
         rp_d = _rparams_dict(rp)
         cp_d = {"target_ar": cp.target_ar, "max_dev": cp.max_dev, "max_circles": cp.max_circles, "grid": cp.grid}
         items, pre_rej = _items_from(list(sources) if not isinstance(sources, (str, os.PathLike)) else [sources],
-                                     synthetic, seed, min_area, diameter_px)
+                                     synthetic, seed, min_area, diameter_px, kind=kind)
         if not items:
             raise ValueError("nothing to build: no readable grain in the sources and synthetic = 0")
         gen = {"roundness": rp_d, "clump": cp_d, "sources": [os.fspath(s) for s in (sources if not isinstance(sources, (str, os.PathLike)) else [sources])],
@@ -329,6 +341,11 @@ class ClumpLibrary:
                     chunks2 = [more[i:i + chunk] for i in range(0, len(more), chunk)]
                     complete = run(len(chunks), chunks2)
                     chunks = chunks + chunks2
+            except BaseException:
+                if own:     # Ctrl-C or an error: drop the queued chunks, do not wait for them
+                    executor.shutdown(wait=False, cancel_futures=True)
+                    own = False
+                raise
             finally:
                 bar.close()
                 if own:
@@ -412,6 +429,11 @@ class ClumpLibrary:
                         count[rl, sl] += 1
                 added += len(recs)
                 new_parts.append(recs)
+        except BaseException:
+            if own:
+                executor.shutdown(wait=False, cancel_futures=True)
+                own = False
+            raise
         finally:
             bar.close()
             if own:
