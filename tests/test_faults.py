@@ -422,12 +422,18 @@ def test_ctrl_c_exits_130_quietly(tmp_path):
     out = tmp_path / "l.h5"
     p = subprocess.Popen([sys.executable, "-m", "clumpcore.cli", "library", "build", str(out), "--synthetic", "20000"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         env=dict(os.environ, OMP_NUM_THREADS="1"))
+                         env=dict(os.environ, OMP_NUM_THREADS="1"),
+                         # a shell's background job starts with SIGINT ignored, which the child
+                         # would inherit; give it the terminal's default, as a user's shell does
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 60
     while not list((tmp_path).glob("l.h5.parts/chunk_*")) and time.time() < deadline:
         time.sleep(0.2)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    try:
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
     assert p.returncode == 130, err[-3000:]
     assert "Traceback" not in err and len(err) < 600, err[-3000:]
     assert "interrupted" in err

@@ -139,6 +139,21 @@ def _worker_init() -> None:
             pass
 
 
+def _abandon(executor) -> None:
+    """Stop a process pool now: queued chunks cancelled, running ones killed (finished chunks
+    are already on disk). A plain shutdown would wait for them, and at interpreter exit it can
+    hang when the pool was interrupted mid-result."""
+    procs = list(getattr(executor, "_processes", {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        try:
+            p.terminate()
+        except (OSError, AttributeError):
+            pass
+    for p in procs:
+        p.join(timeout=5)
+
+
 def _process_pool(workers: int | None = None):
     from concurrent.futures import ProcessPoolExecutor
 
@@ -343,7 +358,7 @@ class ClumpLibrary:
                     chunks = chunks + chunks2
             except BaseException:
                 if own:     # Ctrl-C or an error: drop the queued chunks, do not wait for them
-                    executor.shutdown(wait=False, cancel_futures=True)
+                    _abandon(executor)
                     own = False
                 raise
             finally:
@@ -431,7 +446,7 @@ class ClumpLibrary:
                 new_parts.append(recs)
         except BaseException:
             if own:
-                executor.shutdown(wait=False, cancel_futures=True)
+                _abandon(executor)
                 own = False
             raise
         finally:
