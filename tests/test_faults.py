@@ -447,3 +447,83 @@ def test_huge_dense_outlines_measure_in_linear_time():
     m = cc.measure(np.column_stack([300 * np.cos(t), 150 * np.sin(t)]))
     assert m.S_box == pytest.approx(0.5, abs=1e-6)
     assert m.d == pytest.approx(2 * np.sqrt(300 * 150), rel=1e-6)
+
+
+# ---- silent garbage and misleading messages ------------------------------------------------------
+def test_bad_values_are_named_not_accepted():
+    from clumpcore import dem
+
+    w = dem.World()
+    w.add_disc(0, 0, 1e-3)
+    wall = w.add_wall((-0.01, -0.002), (0.01, -0.002))
+    with pytest.raises(cc.InputError, match="listed twice"):
+        w.add_servo([wall, wall], (0.0, -1.0), target=1e3, length=0.02)
+    spec = cc.make_specimen(None, cc.RosinRammler(1.0, 3.0), None, vessel_mm=(10, 5))
+    for bad in (float("nan"), -1.0, 0.0):
+        with pytest.raises(cc.InputError, match="strip width"):
+            dem.World().add_specimen(spec, bad)
+    mask = np.zeros((60, 60))
+    mask[20:40, 20:40] = 0.4                                  # a probability map, not a mask
+    with pytest.raises(ValueError, match="not binary .*0.4"):
+        cc.grains_from_mask(mask)
+    for bad in (float("nan"), -5):
+        with pytest.raises(ValueError, match="min_area must be a number >= 0"):
+            cc.grains_from_mask(mask > 0.2, min_area=bad)
+    # integer masks: nonzero is grain (0/255 images)
+    assert len(cc.grains_from_mask((mask > 0.2).astype(np.uint8) * 255).grains) == 1
+
+
+def test_messages_name_the_real_problem(tmp_path):
+    from clumpcore import dem
+    from clumpcore.sampling import ShapeDistribution
+
+    bowtie = np.array([[0, 0], [100, 100], [100, 0], [0, 100]], float)
+    with pytest.raises(cc.InputError, match="self-intersecting"):
+        cc.measure(bowtie)
+    # two side-by-side rings in one Polygon are not a hole
+    sq = lambda x0: [[x0, 0], [x0 + 60, 0], [x0 + 60, 60], [x0, 60], [x0, 0]]  # noqa: E731
+    gj = tmp_path / "two.geojson"
+    gj.write_text(json.dumps({"type": "Polygon", "coordinates": [sq(0), sq(100)]}))
+    gs = cc.read_grains(str(gj))
+    assert "not nested" in gs.skipped[0][2]
+    gj.write_text(json.dumps({"type": "Polygon", "coordinates": [sq(0), [[20, 20], [30, 20], [30, 30], [20, 20]]]}))
+    assert "has a hole" in cc.read_grains(str(gj)).skipped[0][2]
+    # 3-D positions are GeoJSON too
+    gj.write_text(json.dumps({"type": "Polygon", "coordinates": [[p + [5.0] for p in sq(0)]]}))
+    assert len(cc.read_grains(str(gj)).grains) == 1
+    # a body placed across a wall is a placement error, not "time step too large"
+    w = dem.World(gravity=(0, 0))
+    w.add_disc(0, 0, 1e-3)
+    w.add_wall((-0.01, 0), (0.01, 0))
+    with pytest.raises(dem.SimulationError, match="placed across wall 0"):
+        w.step(1)
+    w = dem.World(gravity=(0, 0))
+    w.add_disc(0, 0, 1e-3)
+    w.add_disc(0.1e-3, 0, 1e-3)
+    with pytest.raises(dem.SimulationError, match="placed overlapping"):
+        w.step(1)
+    with pytest.raises(ValueError, match=r"mean \(R, S\) must lie in \[0, 1\]"):
+        ShapeDistribution((3.0, 0.5), ((0.01, 0), (0, 0.01)))
+    # a very narrow spread does not underflow to NaN
+    w8 = ShapeDistribution((0.5, 0.5), ((1e-8, 0), (0, 1e-8))).grid_weights()
+    assert np.isfinite(w8).all() and w8[50, 50] == pytest.approx(1)
+    # outlines in mm are too small to clump, and say so
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    with pytest.raises(ValueError, match="px across .* scale vector outlines"):
+        cc.make_clump(np.column_stack([0.3 * np.cos(t), 0.2 * np.sin(t)]))
+
+
+def test_format_version_that_is_not_a_number(lib_path, tmp_path):
+    p = _copy(lib_path, tmp_path, "fv.h5")
+    with h5py.File(p, "r+") as f:
+        f.attrs["format_version"] = "one"
+    with pytest.raises(ValueError, match="'one' is not a version number"):
+        ClumpLibrary.open(p)
+
+
+def test_huge_vector_outlines_clump(tmp_path):
+    # an ellipse a million pixels across: the clump's shape check rasterises at 2048 px, not 1e6
+    t = np.linspace(0, 2 * np.pi, 4000, endpoint=False)
+    c = cc.make_clump(np.column_stack([1e6 * np.cos(t), 6e5 * np.sin(t)]))
+    assert c.scale == pytest.approx(2 * np.sqrt(1e6 * 6e5), rel=1e-3)
+    assert abs(c.S - c.S_grain) < 0.05 and c.ar > 0.98

@@ -128,8 +128,16 @@ Polygon validate_polygon(const Polygon& in) {
   const double a = signed_area(p);
   Vec2 lo = p[0], hi = p[0];
   for (const Vec2& v : p) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
-  if (!(std::abs(a) > 1e-12 * (hi - lo).squaredNorm()))
+  if (!(std::abs(a) > 1e-12 * (hi - lo).squaredNorm())) {
+    // a crossing outline (a bowtie: its two lobes' areas cancel) is named as such
+    const auto hit = find_self_intersection(p);
+    if (hit.first >= 0) {
+      std::ostringstream s;
+      s << "outline is self-intersecting: edges " << hit.first << " and " << hit.second << " cross or overlap";
+      throw InputError(s.str());
+    }
     throw InputError("outline has zero area (all vertices collinear or nearly so)");
+  }
   if (a < 0) std::reverse(p.begin(), p.end());
   const auto hit = find_self_intersection(p);
   if (hit.first >= 0) {

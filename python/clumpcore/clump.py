@@ -88,6 +88,9 @@ class Clump:
         return union_outline(self.circles, px)
 
 
+MIN_D_PX = 16   # smallest grain (equal-area diameter, px) make_clump accepts
+
+
 def union_outline(circles: np.ndarray, px: int = 256) -> np.ndarray:
     """Marching-squares outline of a union of circles rasterised at px pixels per unit."""
     return _core.union_outline(np.asarray(circles, float), float(px))
@@ -118,6 +121,14 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
         s_tol = DEFAULT_S_TOL if ar >= 0.99 else None
     outline, src, lab = _outline_of(grain)
     rp = roundness if roundness is not None else _rparams()
+    o = np.asarray(outline, float)
+    if o.ndim == 2 and o.shape[0] >= 3 and o.shape[1] == 2 and np.isfinite(o).all():
+        a = 0.5 * abs(np.dot(o[:, 0], np.roll(o[:, 1], -1)) - np.dot(o[:, 1], np.roll(o[:, 0], -1)))
+        d_px = 2 * np.sqrt(a / np.pi)
+        if 0 < d_px < MIN_D_PX:
+            raise ValueError(f"the grain is {d_px:.3g} px across (equal-area diameter), under the {MIN_D_PX} px a "
+                             "clump needs: outlines are read in pixels, so scale vector outlines (e.g. in mm) "
+                             "to pixels first")
 
     grid = kw.pop("grid", 0.01)
 
@@ -133,8 +144,15 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
             # measured on a raster at the grain's own resolution (d pixels per d, at least 64), so
             # that grain and clump are seen alike: the pixel-based floors of the roundness
             # parameters then mean the same for both
-            px = int(max(64, round(c.scale)))
-            own = _core.measure(c.outline(px) * px, rp)
+            # parameters then mean the same for both (capped at 2048 px: a larger raster adds
+            # nothing to R and would not fit in memory for huge vector outlines)
+            px = int(min(2048, max(64, round(c.scale))))
+            try:
+                own = _core.measure(c.outline(px) * px, rp)
+            except (ValueError, RuntimeError) as e:
+                raise ValueError(f"the clump of this grain (S {c.S_grain:.3g}, d {c.scale:.3g} px) cannot be "
+                                 f"re-measured for the shape check ({e}): the grain is too thin for a raster "
+                                 "of its clump; pass measure_self=False to skip the check") from None
             c.R, c.S = own["R"], own["S"]
         return c
 

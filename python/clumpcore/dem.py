@@ -119,6 +119,12 @@ class World(_core.World):
         specimen to be rained needs). Returns the body ids."""
         if order not in ("size", "random"):
             raise _core.InputError(f"order must be 'size' or 'random', got {order!r}")
+        if not (np.isfinite(width) and width > 0):
+            raise _core.InputError(f"strip width must be finite and > 0 m, got {width}")
+        if len(origin) != 2 or not np.isfinite(np.asarray(origin, float)).all():
+            raise _core.InputError(f"origin must be two finite numbers, got {origin}")
+        if not (np.isfinite(gap) and gap >= 0):
+            raise _core.InputError(f"gap must be >= 0, got {gap}")
         rng = np.random.default_rng(seed)
         idx = np.arange(spec.N) if select is None else np.asarray(select, dtype=int)
         dens = np.broadcast_to(np.asarray(self.density if density is None else density, float), idx.shape)

@@ -266,7 +266,7 @@ def _read_geojson(path: str, min_area: float) -> GrainSet:
             out.skipped.append((path, i, "Polygon has no coordinate rings"))
             continue
         if len(rings) > 1:
-            out.skipped.append((path, i, "has a hole (polygon with inner rings)"))
+            out.skipped.append((path, i, _inner_ring_reason(rings)))
             continue
         try:
             ring = np.asarray(rings[0], float)
@@ -293,6 +293,21 @@ def _read_geojson(path: str, min_area: float) -> GrainSet:
         x0, y0 = x.min(), y.min()
         out.grains.append(Grain(np.ascontiguousarray(ring), path, i, (x0, y0, x.max() - x0, y.max() - y0), float(area)))
     return out
+
+
+def _inner_ring_reason(rings) -> str:
+    """Why a polygon with several rings is skipped: a hole when the second ring lies inside the
+    first, else rings side by side (a MultiPolygon written as one Polygon)."""
+    try:
+        from matplotlib.path import Path as _Path
+
+        outer = np.asarray(rings[0], float)[:, :2]
+        inner = np.asarray(rings[1], float)[:, :2]
+        if _Path(outer).contains_points(inner).all():
+            return "has a hole (polygon with an inner ring)"
+        return "its rings are not nested (separate outlines in one Polygon: write them as features)"
+    except (ValueError, TypeError, IndexError):
+        return "has several rings that cannot be read"
 
 
 def read_grains(paths, kind: str = "auto", min_area: float = 100,

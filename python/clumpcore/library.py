@@ -529,7 +529,11 @@ class ClumpLibrary:
             fmt = f.attrs.get("format")
             if fmt != FORMAT:
                 raise ValueError(f"{path}: not a clumpcore library (format attribute {fmt!r})")
-            ver = int(f.attrs.get("format_version", -1))
+            try:
+                ver = int(f.attrs.get("format_version", -1))
+            except (TypeError, ValueError):
+                raise ValueError(f"{path}: library format_version {f.attrs.get('format_version')!r} is not a "
+                                 f"version number (this clumpcore reads version {FORMAT_VERSION})") from None
             if ver != FORMAT_VERSION:
                 raise ValueError(f"{path}: library format_version {ver} is not supported "
                                  f"(this clumpcore reads version {FORMAT_VERSION})")

@@ -27,6 +27,8 @@ class ShapeDistribution:
                 raise ValueError("shape distribution needs a mean of 2 values and a 2 x 2 covariance")
             if not np.allclose(c, c.T) or np.linalg.eigvalsh(c).min() <= 0:
                 raise ValueError(f"covariance must be symmetric positive definite, got {c.tolist()}")
+            if not ((0 <= m) & (m <= 1)).all():
+                raise ValueError(f"mean (R, S) must lie in [0, 1] (the library's map), got {m.tolist()}")
 
     @classmethod
     def fit(cls, R, S) -> "ShapeDistribution":
@@ -50,7 +52,7 @@ class ShapeDistribution:
         ci = np.linalg.inv(np.asarray(self.cov))
         r, s = np.meshgrid(_GRID - m[0], _GRID - m[1], indexing="ij")
         q = ci[0, 0] * r * r + 2 * ci[0, 1] * r * s + ci[1, 1] * s * s
-        w = np.exp(-0.5 * q)
+        w = np.exp(-0.5 * (q - q.min()))          # no underflow to all zeros for narrow spreads
         return w / w.sum()
 
 

@@ -7,9 +7,14 @@ namespace clumpcore::dem {
 
 void Servo::check(int n_walls) const {
   if (walls.empty()) throw InputError("servo: needs at least one wall");
-  for (int w : walls)
+  for (size_t i = 0; i < walls.size(); ++i) {
+    const int w = walls[i];
     if (w < 0 || w >= n_walls)
       throw InputError("servo: wall index " + std::to_string(w) + " does not exist");
+    for (size_t j = 0; j < i; ++j)
+      if (walls[j] == w)  // its force would be counted twice in the measured stress
+        throw InputError("servo: wall " + std::to_string(w) + " is listed twice");
+  }
   if (!direction.allFinite() || std::fabs(direction.norm() - 1) > 1e-9)
     throw InputError("servo: direction must be a unit vector");
   if (!(target >= 0) || !std::isfinite(target)) throw InputError("servo: target stress must be >= 0");

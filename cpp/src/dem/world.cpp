@@ -481,18 +481,33 @@ void World::fail_overlap(int k, bool wall) const {
     const Vec2 x(world_[2 * p], world_[2 * p + 1]);
     const Wall& w = walls_[pw_w_[k]];
     const double ov = rad_[p] - (x - closest_on_segment(w.a, w.b, x)).norm();
-    s << "blow-up at step " << step_ << ": body " << owner_[p] << " overlaps wall " << pw_w_[k]
-      << " by " << ov / size_[owner_[p]] * 100 << "% of its equal-area radius (limit "
-      << params_.max_overlap * 100 << "%); the time step is too large for the stiffness";
+    if (initial_eval_) {
+      initial_eval_ = false;
+      s << "before step " << step_ << ": body " << owner_[p] << " is placed across wall " << pw_w_[k]
+        << " (it overlaps the wall by " << ov / size_[owner_[p]] * 100
+        << "% of its equal-area radius, limit " << params_.max_overlap * 100 << "%): move it clear of the wall";
+    } else {
+      s << "blow-up at step " << step_ << ": body " << owner_[p] << " overlaps wall " << pw_w_[k]
+        << " by " << ov / size_[owner_[p]] * 100 << "% of its equal-area radius (limit "
+        << params_.max_overlap * 100 << "%); the time step is too large for the stiffness";
+    }
     throw SimulationError(s.str(), owner_[p], step_);
   }
   const int p = pp_a_[k], q = pp_b_[k];
   const double d = std::hypot(world_[2 * q] - world_[2 * p], world_[2 * q + 1] - world_[2 * p + 1]);
   const double ov = rad_[p] + rad_[q] - d;
-  s << "blow-up at step " << step_ << ": bodies " << owner_[p] << " and " << owner_[q]
-    << " overlap by " << ov / std::min(size_[owner_[p]], size_[owner_[q]]) * 100
-    << "% of the smaller body's equal-area radius (limit " << params_.max_overlap * 100
-    << "%); the time step is too large for the stiffness, or bodies were placed overlapping";
+  if (initial_eval_) {
+    s << "before step " << step_ << ": bodies " << owner_[p] << " and " << owner_[q]
+      << " are placed overlapping by " << ov / std::min(size_[owner_[p]], size_[owner_[q]]) * 100
+      << "% of the smaller body's equal-area radius (limit " << params_.max_overlap * 100
+      << "%): place them apart";
+  } else {
+    s << "blow-up at step " << step_ << ": bodies " << owner_[p] << " and " << owner_[q]
+      << " overlap by " << ov / std::min(size_[owner_[p]], size_[owner_[q]]) * 100
+      << "% of the smaller body's equal-area radius (limit " << params_.max_overlap * 100
+      << "%); the time step is too large for the stiffness";
+  }
+  initial_eval_ = false;
   throw SimulationError(s.str(), owner_[p], step_);
 }
 
@@ -602,7 +617,9 @@ void World::prepare() {
   if (!forces_valid_) {
     update_pebbles();
     if (lists_stale()) rebuild_lists();
+    initial_eval_ = true;  // an overlap found now was placed, not produced by a step
     contact_forces(0.0);  // forces of the current state; shear springs not advanced
+    initial_eval_ = false;
     body_forces();
     forces_valid_ = true;
   }

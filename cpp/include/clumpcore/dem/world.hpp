@@ -168,6 +168,7 @@ class World {
   Material mat_pp_, mat_pw_;
   double dt_ = 0;
   bool dt_valid_ = false, forces_valid_ = false, lists_valid_ = false, all_discs_ = true;
+  mutable bool initial_eval_ = false;  // inside the force evaluation of a state as placed
   bool skin_valid_ = false;
   long long step_ = 0, rebuilds_ = 0;
   double time_ = 0;
