@@ -26,9 +26,19 @@ def plot_measurement(m, outline: np.ndarray, path, title: str | None = None) -> 
     s = np.vstack([m.smoothed, m.smoothed[:1]])
     ax.plot(s[:, 0], s[:, 1], color="k", lw=1.0, label="smoothed")
     t = np.linspace(0, 2 * np.pi, 200)
-    for i, (x, y, r) in enumerate(m.corners):
-        ax.plot(x + r * np.cos(t), y + r * np.sin(t), color="tab:red", lw=0.9,
-                label="corner circles" if i == 0 else None)
+    wts = np.asarray(m.corner_weights, float) if len(m.corner_weights) == len(m.corners) else np.ones(len(m.corners))
+    full = weak = False
+    for (x, y, r), wt in zip(m.corners, wts):
+        # a corner's weight in the mean radius: full ones solid, partial ones fainter, weight 0
+        # (found but not counted) dotted
+        style = dict(color="tab:red", lw=0.9 * max(wt, 0.3), alpha=0.35 + 0.65 * min(max(wt, 0), 1),
+                     ls="-" if wt > 0 else ":")
+        lab = None
+        if wt >= 1 and not full:
+            lab, full = "corner circles", True
+        elif wt < 1 and not weak:
+            lab, weak = "corners (partial or no weight)", True
+        ax.plot(x + r * np.cos(t), y + r * np.sin(t), label=lab, **style)
     x, y, r = m.mic
     ax.plot(x + r * np.cos(t), y + r * np.sin(t), color="tab:blue", lw=1.2, label="inscribed circle")
     c, sn = np.cos(m.box_angle), np.sin(m.box_angle)
@@ -42,7 +52,8 @@ def plot_measurement(m, outline: np.ndarray, path, title: str | None = None) -> 
     ax.invert_yaxis()  # image coordinates: y down
     ax.set_title(title or f"R = {m.R:.2f}  S = {m.S:.2f}  d = {m.d:.0f} px  corners = {m.n_corners}",
                  fontsize=9)
-    ax.legend(fontsize=6, loc="best")
+    # the legend goes below the grain, where it cannot cover a small one
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=3, frameon=False)
     ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -156,6 +167,19 @@ def plot_library_gallery(lib, path, keys=None, n: int = 12) -> None:
     plt.close(fig)
 
 
+def _log_ticks(ax, lo: float, hi: float) -> None:
+    """Plain labels at 1-2-5 steps on a log axis (the default minor labels overlap)."""
+    from matplotlib.ticker import NullFormatter, NullLocator
+
+    ticks = [m * 10.0 ** e for e in range(int(np.floor(np.log10(lo))) - 1, int(np.ceil(np.log10(hi))) + 1)
+             for m in (1, 2, 5)]
+    ticks = [t for t in ticks if lo / 1.5 <= t <= hi * 1.5]
+    if len(ticks) >= 2:
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
     """Specimen against its targets (like the paper's Fig. 11: size by volume, R and S by number)
     and the R-S locations drawn (Fig. 10)."""
@@ -171,6 +195,7 @@ def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
     lo = float(psd.cdf(spec.d.min()))
     axs[0].semilogx(dd, (F - lo) / (1 - lo), "--", label="target")
     axs[0].set_xlabel("d (mm)"), axs[0].set_ylabel("passing by volume")
+    _log_ticks(axs[0], spec.d.min(), spec.d.max())
     axs[0].set_title(f"KS = {ks['ks_size_by_volume']:.3f}", fontsize=8)
     axs[0].legend(fontsize=7)
     if shape is not None:
@@ -185,6 +210,10 @@ def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
         axs[3].scatter(spec.R, spec.S, s=1, alpha=0.3)
         axs[3].set_xlim(0, 1), axs[3].set_ylim(0, 1)
         axs[3].set_xlabel("R"), axs[3].set_ylabel("S"), axs[3].set_title("locations drawn", fontsize=8)
+    else:
+        for ax in axs[1:]:
+            ax.axis("off")
+        axs[1].text(0, 0.5, "discs: R = S = 1", fontsize=9, transform=axs[1].transAxes)
     fig.suptitle(title or f"{spec.N} particles", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
