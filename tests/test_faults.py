@@ -527,3 +527,60 @@ def test_huge_vector_outlines_clump(tmp_path):
     c = cc.make_clump(np.column_stack([1e6 * np.cos(t), 6e5 * np.sin(t)]))
     assert c.scale == pytest.approx(2 * np.sqrt(1e6 * 6e5), rel=1e-3)
     assert abs(c.S - c.S_grain) < 0.05 and c.ar > 0.98
+
+
+def _spiral(path):
+    import cv2
+
+    img = np.zeros((700, 700), np.uint8)
+    t = np.linspace(0, 6 * np.pi, 3000)
+    r = 30 + 14 * t
+    pts = np.column_stack([350 + r * np.cos(t), 350 + r * np.sin(t)]).astype(np.int32)
+    cv2.polylines(img, [pts], False, 255, 12)
+    cv2.imwrite(str(path), img)
+    return img
+
+
+def test_clumps_stopped_by_the_circle_cap_are_flagged_and_kept_out_of_libraries(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    img = _spiral(tmp_path / "spiral.png")
+    c = cc.make_clump(cc.grains_from_mask(img > 0).grains[0])
+    assert c.n_c == 400 and c.ar < 0.95
+    assert any("400-circle cap" in f for f in c.extra["flags"])
+    # an ordinary grain carries no flag
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    assert cc.make_clump(np.column_stack([120 * np.cos(t), 70 * np.sin(t)])).extra["flags"] == []
+    out = str(tmp_path / "lib.h5")
+    with ThreadPoolExecutor(1) as ex:
+        lb = ClumpLibrary.build(out, sources=[str(tmp_path / "spiral.png")], synthetic=4, executor=ex,
+                                progress=False)
+    rej = lb.rejected()
+    lb.close()
+    assert any("circle cap" in r[2] and "spiral.png" in r[0] for r in rej), rej
+
+
+def test_touching_grains_are_flagged_and_can_be_split(tmp_path):
+    import cv2
+
+    img = np.zeros((200, 300), np.uint8)
+    cv2.circle(img, (100, 100), 50, 1, -1)
+    cv2.circle(img, (195, 100), 50, 1, -1)          # touching: one component, a narrow neck
+    gs = cc.grains_from_mask(img)
+    assert len(gs.grains) == 1 and gs.grains[0].lobes == 2 and gs.merged == gs.grains
+    split = cc.grains_from_mask(img, split_merged=True)
+    assert len(split.grains) == 2
+    for g in split.grains:
+        m = cc.measure(g)
+        # each half is its disc less the neck cut: d within 1 % of 100 px, round again
+        assert m.d == pytest.approx(100, rel=0.01) and m.R > 0.9 and m.S > 0.95
+    # single grains of any elongation are not flagged (a 3:1 ellipse, a rounded square)
+    e = np.zeros((200, 300), np.uint8)
+    cv2.ellipse(e, (150, 100), (120, 40), 0, 0, 360, 1, -1)
+    cv2.rectangle(e, (20, 150), (70, 190), 1, -1)
+    assert [g.lobes for g in cc.grains_from_mask(e).grains] == [1, 1]
+    cv2.imwrite(str(tmp_path / "pair.png"), 255 * img)
+    code, out, err = _cli("measure", tmp_path / "pair.png")
+    assert code == 0 and "looks like 2 touching grains" in err
+    code, out, err = _cli("measure", tmp_path / "pair.png", "--split-merged")
+    assert code == 0 and json.loads(out.strip().splitlines()[-1])["grains"] == 2

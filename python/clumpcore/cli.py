@@ -102,9 +102,13 @@ def _read_inputs(a, what: str):
     """Grains of the command's paths; each skipped grain is reported on stderr."""
     from .image import read_grains
 
-    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area, strict=getattr(a, "strict", False))
+    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area, strict=getattr(a, "strict", False),
+                     split_merged=getattr(a, "split_merged", False))
     for src, lab, why in gs.skipped:
         print(f"skipped {os.path.basename(src)}{'' if lab < 0 else f'#{lab}'}: {why}", file=sys.stderr)
+    for g in gs.merged:
+        print(f"flagged {g.key}: looks like {g.lobes} touching grains joined by a narrow neck "
+              "(measured as one; --split-merged cuts such grains apart)", file=sys.stderr)
     if not gs.grains:
         raise ValueError(f"no grain to {what} in the input (see the skipped lines above)")
     return gs
@@ -521,6 +525,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--min-area", dest="min_area", type=float, default=100.0, help="pixels")
     m.add_argument("--threads", type=int, default=0, help="0: all cores")
     m.add_argument("--strict", action="store_true", help="stop at the first unreadable file")
+    m.add_argument("--split-merged", action="store_true",
+                   help="cut grains that look like touching grains (narrow necks) apart before measuring")
     _add_param_args(m)
     m.set_defaults(func=cmd_measure)
     c = sub.add_parser("clump", help="turn grains into corner-preserving clumps")
@@ -532,6 +538,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
     c.add_argument("--strict", action="store_true", help="stop at the first unreadable file or failed grain")
+    c.add_argument("--split-merged", action="store_true", help="cut likely touching grains apart first")
     c.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="any roundness parameter (README table); repeatable")
     c.set_defaults(func=cmd_clump)

@@ -167,7 +167,7 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
 
     c = one(ar, grid)
     if not measure_self or (r_tol is None and s_tol is None):
-        return c
+        return _flag(c, kw.get("max_circles", 400), None)
     ar2 = 1 - (1 - ar) / 2
     attempts = [(ar2, grid), (ar, grid / 2), (ar2, grid / 2), (ar, grid / 4)]
     for target, g in attempts[:retries]:
@@ -178,4 +178,19 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
         c2 = one(target, g)
         if (miss(c2), c2.n_c) < (miss(c), c.n_c):
             c = c2
+    return _flag(c, kw.get("max_circles", 400), miss(c))
+
+
+def _flag(c: "Clump", max_circles: int, shape_miss) -> "Clump":
+    """Record in ``c.extra["flags"]`` what a user must know before using the clump: the circle
+    cap stopped it short of its target area ratio, or (after every retry of the shape guard) its
+    own R or S still misses the grain's by more than the tolerance."""
+    flags = []
+    target = c.extra.get("ar_target", 0)
+    if c.n_c >= max_circles and c.ar < target:
+        flags.append(f"stopped at the {max_circles}-circle cap at AR {c.ar:.3f} (target {target:.3f})")
+    if shape_miss:
+        flags.append(f"shape guard missed: clump R {c.R:.3f} / S {c.S:.3f} against the grain's "
+                     f"{c.R_grain:.3f} / {c.S_grain:.3f} (beyond the tolerance by {shape_miss:.3f})")
+    c.extra["flags"] = flags
     return c

@@ -30,6 +30,7 @@ class Grain:
     label: int = 0                      # component label / feature index inside the source
     bbox: tuple = (0, 0, 0, 0)          # (x0, y0, width, height) in pixels
     area_px: float = 0.0                # pixel count (images) or polygon area (GeoJSON)
+    lobes: int = 1                      # > 1: likely that many touching grains merged into one
 
     @property
     def key(self) -> str:
@@ -55,6 +56,11 @@ class GrainSet:
     def extend(self, other: "GrainSet"):
         self.grains.extend(other.grains)
         self.skipped.extend(other.skipped)
+
+    @property
+    def merged(self) -> list:
+        """Grains that look like touching grains joined by a narrow neck (``Grain.lobes`` > 1)."""
+        return [g for g in self.grains if g.lobes > 1]
 
 
 def _to_gray(img: np.ndarray, path: str) -> np.ndarray:
@@ -137,13 +143,58 @@ def _binary(fg, source: str = "") -> np.ndarray:
     return np.ascontiguousarray(a != 0, dtype=np.uint8)
 
 
+NECK = 0.5   # lobes: parts of a grain whose inscribed radius exceeds NECK x the grain's, joined by
+#              necks narrower than that (two touching discs: neck ~0; a 3:1 ellipse: one lobe)
+
+
+def _lobe_markers(crop: np.ndarray):
+    """(number of lobes, marker image) of one component: the pieces of {distance to the
+    background >= NECK x its maximum}; each must hold at least a few pixels."""
+    import cv2
+
+    dt = cv2.distanceTransform(np.pad(crop, 1), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    core = (dt >= NECK * dt.max()).astype(np.uint8)
+    n, lab, st, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
+    keep = [k for k in range(1, n) if st[k, cv2.CC_STAT_AREA] >= 4]
+    markers = np.zeros(crop.shape, np.int32)
+    for i, k in enumerate(keep):
+        markers[lab == k] = i + 1
+    return len(keep), markers, dt
+
+
+def _split_lobes(crop: np.ndarray, markers: np.ndarray, dt: np.ndarray) -> list:
+    """Masks of the lobes: the markers grown inside the grain one pixel ring at a time, each
+    pixel going to the front that reaches it first (a geodesic Voronoi split: the cut falls
+    where the fronts meet, in the neck)."""
+    import cv2
+
+    lab = markers.copy()
+    kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    n = int(markers.max())
+    for _ in range(crop.shape[0] + crop.shape[1]):
+        free = (lab == 0) & (crop > 0)
+        if not free.any():
+            break
+        grown = np.zeros_like(lab)
+        for i in range(1, n + 1):
+            d = cv2.dilate((lab == i).astype(np.uint8), kernel).astype(bool) & free & (grown == 0)
+            grown[d] = i
+        if not grown.any():
+            break
+        lab[grown > 0] = grown[grown > 0]
+    return [(lab == i).astype(np.uint8) for i in range(1, n + 1)]
+
+
 def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
                      connectivity: int = 8, tolerance: float = 0.0,
-                     max_hole_px: float = 4) -> GrainSet:
+                     max_hole_px: float = 4, split_merged: bool = False) -> GrainSet:
     """Split a boolean foreground mask into grains (connected components).
 
     Components touching the border, with holes larger than ``max_hole_px`` pixels (smaller
     pin-holes are filled), or smaller than ``min_area`` pixels are skipped with a reason. ``tolerance`` > 0 simplifies outlines to within that many pixels.
+    A component made of lobes joined by narrow necks (see ``NECK``), the look of touching grains
+    thresholded together, gets ``Grain.lobes`` > 1 (listed by ``GrainSet.merged``); with
+    ``split_merged`` it is cut into its lobes by a distance-transform watershed instead.
     """
     import cv2
 
@@ -168,8 +219,25 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
                                     f"(> max_hole_px {max_hole_px:g})"))
                 continue
             crop[holes] = 1  # pin-holes from thresholding or rotation are filled
+        lobes, markers, dt = _lobe_markers(crop)
+        if split_merged and lobes > 1:
+            for i, piece in enumerate(_split_lobes(crop, markers, dt)):
+                a = int(piece.sum())
+                lab = k * 1000 + i + 1
+                if a < min_area:
+                    out.skipped.append((source, lab, f"lobe {i + 1} of grain {k} too small after the split: {a} px"))
+                    continue
+                ys, xs = np.nonzero(piece)
+                piece = np.ascontiguousarray(piece[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
+                if _core.count_loops(piece) > 1:
+                    out.skipped.append((source, lab, f"lobe {i + 1} of grain {k} is not one piece after the split"))
+                    continue
+                poly = _core.trace_outline(piece, tolerance) + np.array([x0 + xs.min(), y0 + ys.min()], float)
+                out.grains.append(Grain(poly, source, lab, (x0 + int(xs.min()), y0 + int(ys.min()),
+                                                            int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1), float(a)))
+            continue
         poly = _core.trace_outline(crop, tolerance) + np.array([x0, y0], float)
-        out.grains.append(Grain(poly, source, k, (x0, y0, bw, bh), float(area)))
+        out.grains.append(Grain(poly, source, k, (x0, y0, bw, bh), float(area), lobes=lobes))
     return out
 
 
@@ -202,7 +270,7 @@ def rotated_masks(img, angles) -> list:
             for a in angles]
 
 
-def _read_image(path: str, kind: str, min_area: float, tolerance: float) -> GrainSet:
+def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: bool = False) -> GrainSet:
     import cv2
 
     img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
@@ -219,7 +287,7 @@ def _read_image(path: str, kind: str, min_area: float, tolerance: float) -> Grai
             kind = "image"
     if kind == "mask012":
         # segmentation masks: 0 background, 1 grain, 2 boundary line between touching grains
-        return grains_from_mask(gray == 1, path, min_area, connectivity=4, tolerance=tolerance)
+        return grains_from_mask(gray == 1, path, min_area, connectivity=4, tolerance=tolerance, split_merged=split)
     if kind == "labels":
         out = GrainSet()
         for v in vals[vals != 0]:
@@ -235,7 +303,7 @@ def _read_image(path: str, kind: str, min_area: float, tolerance: float) -> Grai
         fg = _binarize(gray, path)
         if fg.all() or not fg.any():
             raise ValueError(f"{path}: no foreground/background split (all pixels one class)")
-        return grains_from_mask(fg, path, min_area, tolerance=tolerance)
+        return grains_from_mask(fg, path, min_area, tolerance=tolerance, split_merged=split)
     raise ValueError(f"unknown kind {kind!r}: use auto, image, binary, mask012 or labels")
 
 
@@ -311,7 +379,7 @@ def _inner_ring_reason(rings) -> str:
 
 
 def read_grains(paths, kind: str = "auto", min_area: float = 100,
-                tolerance: float = 0.0, strict: bool = False) -> GrainSet:
+                tolerance: float = 0.0, strict: bool = False, split_merged: bool = False) -> GrainSet:
     """Read grains from files or folders.
 
     ``paths``: a path or an iterable of paths (images, ``.geojson``/``.json``, folders of
@@ -322,6 +390,8 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
     with a reason (see ``GrainSet.skipped``). A file that cannot be read (not an image, blank,
     malformed GeoJSON) is skipped the same way, as label -1 with its reason, when it is one of
     several; with ``strict`` (or when it is the only input) its error stops the read.
+    Likely merged grains (touching grains joined by a narrow neck) are flagged
+    (``GrainSet.merged``) or, with ``split_merged``, cut apart (binary and 0/1/2 images).
     """
     _check_min_area(min_area)
     if isinstance(paths, (str, os.PathLike)):
@@ -336,7 +406,7 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
                            if q.suffix.lower() in IMAGE_SUFFIXES | {".geojson", ".json"})
             if not files:
                 raise ValueError(f"{p}: folder has no image or GeoJSON files")
-            out.extend(read_grains(files, kind, min_area, tolerance, strict=strict))
+            out.extend(read_grains(files, kind, min_area, tolerance, strict=strict, split_merged=split_merged))
         elif not p.exists():
             raise FileNotFoundError(f"{p}: no such file or folder")
         else:
@@ -344,7 +414,7 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
                 if p.suffix.lower() in (".geojson", ".json"):
                     out.extend(_read_geojson(str(p), min_area))
                 else:
-                    out.extend(_read_image(str(p), kind, min_area, tolerance))
+                    out.extend(_read_image(str(p), kind, min_area, tolerance, split_merged))
             except ValueError as e:
                 if not lenient:
                     raise

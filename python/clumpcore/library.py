@@ -83,6 +83,9 @@ def _work_one(item, rp, cp):
         else:
             outline, source, label, bbox = payload["outline"], payload["source"], payload["label"], payload["bbox"]
         c = _core.make_clump(outline, cp, rp)
+        if len(c["circles"]) >= cp.max_circles and c["ar"] < cp.target_ar:
+            return None, (f"stopped at the {cp.max_circles}-circle cap at AR {c['ar']:.3f} short of the "
+                          f"target {cp.target_ar:.3f} (a spiral or very ragged outline)")
         if np.abs(c["circles"]).max() >= 32767 * QUANTUM:
             return None, "clump reaches beyond 2 d from its centroid (outside the stored range)"
         if not np.isfinite(c["R"]):
