@@ -36,14 +36,15 @@ def main():
     n = len(lib)
     occupied = np.argwhere(lib.counts() > 0)
     lib.close()
-    opens = []
-    for k in range(20):
-        t = time.perf_counter()
-        with ClumpLibrary.open(a.out) as lb:
-            rl, sl = occupied[k % len(occupied)]
-            keys = lb.at(rl, sl)
-            lb.get(keys[0])
-        opens.append(time.perf_counter() - t)
+    opens = {True: [], False: []}
+    for verify in (True, False):     # full validation on open (the default), and the map alone
+        for k in range(20):
+            t = time.perf_counter()
+            with ClumpLibrary.open(a.out, verify=verify) as lb:
+                rl, sl = occupied[k % len(occupied)]
+                keys = lb.at(rl, sl)
+                lb.get(keys[0])
+            opens[verify].append(time.perf_counter() - t)
     with ClumpLibrary.open(a.out) as lb:
         t = time.perf_counter()
         xy, r, corner, off = lb.load_geometry()
@@ -57,7 +58,8 @@ def main():
         res = {"clumps": n, "rejected": len(lb.rejected()), "build_s": build_s,
                "clumps_per_s": n / build_s, "cores": os.cpu_count(),
                "file_MB": os.path.getsize(a.out) / 2**20, "circles": int(off[-1]),
-               "open_plus_query_ms_median": 1e3 * statistics.median(opens),
+               "open_verified_plus_query_ms_median": 1e3 * statistics.median(opens[True]),
+               "open_map_only_plus_query_ms_median": 1e3 * statistics.median(opens[False]),
                "location_query_us_median": 1e6 * statistics.median(q),
                "load_all_geometry_s": load_s, "coverage_R0.1-0.9_S0.2-1.0": lb.coverage(),
                "n_c_median": float(np.median(lb.n_c))}

@@ -5,6 +5,7 @@
     .venv/bin/python bench/bench_shear.py --only options                       # cost knobs vs phi_p
     .venv/bin/python bench/bench_shear.py --only threads                       # engine, 1 vs 2 threads
     .venv/bin/python bench/bench_shear.py --only critical                      # what sets the time step
+    .venv/bin/python bench/bench_shear.py --only extremes                      # the edges users ask for
     .venv/bin/python bench/bench_shear.py --quick                              # GB discs, a minute
 
 Sections:
@@ -164,6 +165,33 @@ def rain_section(scale: float, seeds: list, library) -> list:
     return rows
 
 
+EXTREMES = {   # IB dense at --extreme-scale unless said; the soils' own extremes run in the study
+    "sigma_10kPa": dict(sigma_kpa=10.0),
+    "sigma_1MPa": dict(sigma_kpa=1000.0),
+    "friction_0": dict(friction_shear=0.0),
+    "friction_1": dict(friction_shear=1.0),
+    "tiny_box": dict(scale=0.07),
+}
+
+
+def extremes_section(scale: float, library, work: Path, progress: bool) -> list:
+    """Each extreme either runs (its row) or stops with a named error (recorded, not raised)."""
+    from clumpcore import dem
+
+    rows = []
+    for name, kw in EXTREMES.items():
+        cfg = ShearConfig(**({"scale": scale} | kw))
+        try:
+            row = one(f"extreme_{name}_s{cfg.scale:g}", cfg, work, library, progress)
+            row["outcome"] = "ran"
+        except (dem.SimulationError, ValueError) as e:
+            row = {"name": name, "outcome": f"stopped: {type(e).__name__}: {e}"}
+            print(json.dumps(row), file=sys.stderr, flush=True)
+        row["case"] = name
+        rows.append(row)
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", nargs="*", default=["scales", "states", "options", "threads"])
@@ -175,6 +203,8 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=5000, help="steps of the threads section")
     ap.add_argument("--rain-scale", dest="rain_scale", type=float, default=0.15, help="box scale of the rain section")
     ap.add_argument("--quick", action="store_true", help="GB discs at scale 0.12 only")
+    ap.add_argument("--extreme-scale", dest="extreme_scale", type=float, default=0.15,
+                    help="box scale of the extremes section")
     ap.add_argument("--out", type=Path, help="write the JSON here too")
     a = ap.parse_args()
     progress = sys.stderr.isatty()
@@ -214,6 +244,8 @@ def main() -> int:
         out["rain"] = rain_section(a.rain_scale, a.seeds[:2], a.library)
     if "critical" in a.only:
         out["critical"] = critical_section(a.scale, a.library)
+    if "extremes" in a.only:
+        out["extremes"] = extremes_section(a.extreme_scale, a.library, a.work, progress)
     text = json.dumps(out, indent=1)
     print(text)
     if a.out:
