@@ -511,6 +511,9 @@ def test_messages_name_the_real_problem(tmp_path):
     t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
     with pytest.raises(ValueError, match="px across .* scale vector outlines"):
         cc.make_clump(np.column_stack([0.3 * np.cos(t), 0.2 * np.sin(t)]))
+    # a 2000:1 sliver: the clump's raster check cannot see it, and the message says why
+    with pytest.raises(ValueError, match="too thin for a raster of its clump"):
+        cc.make_clump(np.array([[0, 0], [20000, 0], [20000, 10], [0, 10]], float))
 
 
 def test_format_version_that_is_not_a_number(lib_path, tmp_path):
