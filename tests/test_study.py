@@ -192,6 +192,10 @@ def test_study_runs_resumes_and_refuses_other_settings(tmp_path):
                             figures=False)
     assert os.path.getmtime(os.path.join(out, "tests", "GB_seed0", "results.json")) == stamp
     assert [r["phi_p"] for r in again["rows"]] == [r["phi_p"] for r in s["rows"]]
+    # a report of the tests done, running nothing: a third seed is planned but not run
+    part = study.run_study(out, scale=0.12, seeds=2, soils=["GB"], overrides=FAST, resume=True, progress=False,
+                           run_tests=False)
+    assert part["tests_done"] == 2 and part["tests_not_run"] == 0
     with pytest.raises(ValueError, match="already holds a study"):
         study.run_study(out, scale=0.12, seeds=2, soils=["GB"], overrides=FAST, progress=False)
     with pytest.raises(ValueError, match="other settings"):

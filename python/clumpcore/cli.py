@@ -506,8 +506,10 @@ def cmd_study(a) -> int:
         if getattr(a, name, None) is not None:
             over[name] = getattr(a, name)
     check_output_dir(a.out, "--out")
+    if a.report_only and not a.resume:
+        raise ValueError("--report-only works on an existing study: add --resume")
     s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
-                  overrides=over)
+                  overrides=over, run_tests=not a.report_only)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
                       "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
                                     for q in ("n", "phi_p", "psi_p")} for k, v in s["soils"].items()}}))
@@ -637,6 +639,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--soils", nargs="+", choices=list(PRESETS), help="a subset of the soils")
     st.add_argument("--library", help="clump library (default: the cached default library, extended)")
     st.add_argument("--resume", action="store_true", help="continue the study in --out")
+    st.add_argument("--report-only", action="store_true",
+                    help="with --resume: run nothing, write the summary, figures and report of the tests done")
     st.add_argument("--inertial", type=float)
     st.add_argument("--mass-floor", type=float)
     st.add_argument("--safety", type=float)

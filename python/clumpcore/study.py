@@ -88,7 +88,7 @@ def _drawn_stats(spec) -> dict:
 
 def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=None,
               resume: bool = False, progress: bool | None = None, overrides: dict | None = None,
-              figures: bool = True) -> dict:
+              figures: bool = True, run_tests: bool = True) -> dict:
     """Run the paper's soils (dense: friction 0 to consolidate, 0.5 to shear; 100 kPa), every
     soil for seed 0 first, then seed 1, ..., so a partial study already covers every soil.
 
@@ -96,7 +96,8 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
     soils, see ``shear.run.open_default_library``). ``overrides``: ShearConfig fields applied to
     every test. ``resume``: continue a study in ``out`` (finished tests are read back, started
     ones continue from their checkpoints); without it, a folder that already holds a study is
-    refused. A test that fails (a named SimulationError or ValueError) is recorded with its
+    refused. ``run_tests=False`` (with ``resume``) runs nothing: the summary, figures and report
+    of the tests finished so far, the others listed as not run. A test that fails (a named SimulationError or ValueError) is recorded with its
     reason and the study goes on; a resumed study retries it. Returns the summary."""
     from .library import ClumpLibrary
     from .shear import ShearConfig
@@ -150,6 +151,9 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
             if os.path.exists(res_path):
                 with open(res_path) as f:
                     rows.append(_row(soil, seed, json.load(f), drawn))
+                continue
+            if not run_tests:
+                rows.append({"soil": soil, "seed": seed, "status": "not run", **SOIL_TABLE.get(soil, {}), **drawn})
                 continue
             _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scale})")
             os.makedirs(d, exist_ok=True)
@@ -219,13 +223,16 @@ def summarize(rows: list, plan: dict | None = None) -> dict:
     per = {}
     for soil in dict.fromkeys(r["soil"] for r in rows):
         rs = [r for r in rows if r["soil"] == soil and r.get("status") == "done"]
-        per[soil] = {"tests": len([r for r in rows if r["soil"] == soil]), "done": len(rs),
+        per[soil] = {"tests": len([r for r in rows if r["soil"] == soil and r.get("status") != "not run"]),
+                     "planned": len([r for r in rows if r["soil"] == soil]), "done": len(rs),
                      **SOIL_TABLE.get(soil, {}),
                      **{k: _stats([r.get(k) for r in rs]) for k in
                         ("N", "n", "height_mm", "phi_p", "psi_p", "phi_p_split", "I", "wall_s")}}
     done = [r for r in rows if r.get("status") == "done"]
+    failed = [r for r in rows if str(r.get("status", "")).startswith("failed")]
     return {"plan": plan, "rows": rows, "soils": per,
-            "tests_done": len(done), "tests_failed": len(rows) - len(done),
+            "tests_done": len(done), "tests_failed": len(failed),
+            "tests_not_run": len(rows) - len(done) - len(failed),
             "wall_s_tests": float(sum(r["wall_s"] for r in done if r.get("wall_s")))}
 
 
@@ -326,7 +333,8 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
     L = [f"# Parametric study (clumpcore {__version__}, {time.strftime('%Y-%m-%d')})", "",
          f"Scale {plan.get('scale')} of the paper's 100 x 48 mm box, seeds {plan.get('seeds')}, dense "
          "(friction 0 to consolidate, 0.5 to shear, 0.95 on the walls), sigma_n 100 kPa. "
-         f"{summary['tests_done']} tests done, {summary['tests_failed']} failed; "
+         f"{summary['tests_done']} tests done, {summary['tests_failed']} failed, "
+         f"{summary.get('tests_not_run', 0)} not run yet (`--resume` runs them); "
          f"{summary['wall_s_tests'] / 60:.1f} min of test wall time.", "",
          "Covariance of (R, S): IB's measured one for IB; for the other soils, whose means alone the "
          "paper gives, IB's coefficients of variation and correlation scaled to each soil's means.", "",
@@ -341,7 +349,7 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
 
     for soil, s in summary["soils"].items():
         wall = (s.get("wall_s") or {}).get("mean")
-        L.append(f"| {soil} | {s.get('Rm')} | {s.get('Sm')} | {s.get('Cu')} | {s['done']}/{s['tests']} | "
+        L.append(f"| {soil} | {s.get('Rm')} | {s.get('Sm')} | {s.get('Cu')} | {s['done']}/{s.get('planned', s['tests'])} | "
                  f"{ms(s, 'N', '{:.0f}')} | {ms(s, 'n', '{:.3f}')} | {ms(s, 'height_mm', '{:.2f}')} | "
                  f"{ms(s, 'phi_p')} | {ms(s, 'psi_p')} | {ms(s, 'phi_p_split')} | {ms(s, 'I', '{:.1e}')} | "
                  f"{'-' if wall is None else f'{wall / 60:.1f}'} |")
