@@ -382,11 +382,25 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
 
 # ---- pictures -----------------------------------------------------------------------------------
 def _curves(out: str, soil: str, seed: int):
-    p = os.path.join(_test_dir(out, soil, seed), "curves.csv")
+    """A test's curves with ``ratio``: T/P smoothed as the peak is taken (a centred moving
+    average over the test's smoothing window), so the pictures show what φp was read from."""
+    from .shear.analysis import moving_average
+
+    d = _test_dir(out, soil, seed)
+    p = os.path.join(d, "curves.csv")
     if not os.path.exists(p):
         return None
     z = np.genfromtxt(p, delimiter=",", names=True)
-    return z
+    win = 0.0
+    try:
+        with open(os.path.join(d, "results.json")) as f:
+            win = float(json.load(f)["smoothing_window_mm"])
+    except (OSError, KeyError, ValueError):
+        pass
+    dux = float(np.median(np.diff(z["ux_mm"]))) if len(z) > 2 else 0.0
+    k = int(round(win / dux)) | 1 if dux > 0 and win > 0 else 1
+    ratio = moving_average(z["T_N"], k) / np.maximum(moving_average(z["P_N"], k), 1e-30)
+    return {"ux_mm": z["ux_mm"], "uy_mm": z["uy_mm"], "ratio": ratio}
 
 
 def _legend(ax, **kw) -> None:
@@ -454,9 +468,9 @@ def plot_study(out: str, summary: dict, lib=None) -> None:
                     continue
                 kw = dict(color=colors.get(soil), lw=1.2 if seed == 0 else 0.6, alpha=1 if seed == 0 else 0.5,
                           label=soil if seed == 0 else None)
-                ax[0].plot(z["ux_mm"], z["tau_kPa"] / np.maximum(z["sigma_kPa"], 1e-9), **kw)
+                ax[0].plot(z["ux_mm"], z["ratio"], **kw)
                 ax[1].plot(z["ux_mm"], z["uy_mm"], **kw)
-        ax[0].set(ylabel="τ / σn", title=title)
+        ax[0].set(ylabel="τ / σn (T/P, smoothed as for φp)", title=title)
         ax[1].set(xlabel="horizontal displacement ux (mm)", ylabel="vertical displacement uy (mm)")
         _legend(ax[0], fontsize=8)
         for a in ax:
@@ -499,7 +513,7 @@ def plot_study(out: str, summary: dict, lib=None) -> None:
                 if z is None:
                     continue
                 kw = dict(color=colors.get(soil), lw=1.2 if seed == 0 else 0.6, label=soil if seed == 0 else None)
-                ax[0].plot(z["ux_mm"], z["tau_kPa"] / np.maximum(z["sigma_kPa"], 1e-9), **kw)
+                ax[0].plot(z["ux_mm"], z["ratio"], **kw)
                 ax[1].plot(z["ux_mm"], z["uy_mm"], **kw)
         for j, q in enumerate(("phi_p", "psi_p")):
             m = [summary["soils"].get(s, {}).get(q, {}).get("mean") for s in g]
