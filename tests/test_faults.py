@@ -587,3 +587,24 @@ def test_touching_grains_are_flagged_and_can_be_split(tmp_path):
     assert code == 0 and "looks like 2 touching grains" in err
     code, out, err = _cli("measure", tmp_path / "pair.png", "--split-merged")
     assert code == 0 and json.loads(out.strip().splitlines()[-1])["grains"] == 2
+
+
+def test_library_shape_check_and_corrupt_chunks(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    out = str(tmp_path / "lib.h5")
+    with ThreadPoolExecutor(1) as ex:
+        # with the shape check every filed clump keeps its grain's R and S within the guard's
+        # tolerances, or is left out with a reason naming both
+        lb = ClumpLibrary.build(out, synthetic=24, seed=4, executor=ex, shape_check=True, progress=False)
+        assert json.loads(lb.attrs["parameters"])["clump"]["shape_check"] is True
+        assert all("shape guard missed" in r[2] for r in lb.rejected() if "shape" in r[2])
+        lb.close()
+        # a damaged chunk of an interrupted build is named, not an anonymous OSError
+        out2 = str(tmp_path / "l2.h5")
+        assert ClumpLibrary.build(out2, synthetic=8, seed=1, executor=ex, chunk=4, _stop_after=1,
+                                  progress=False) is None
+        part = sorted((tmp_path / "l2.h5.parts").glob("chunk_*"))[0]
+        part.write_bytes(b"not a zip")
+        with pytest.raises(ValueError, match=f"{part.name}: a finished chunk .* unreadable"):
+            ClumpLibrary.build(out2, synthetic=8, seed=1, executor=ex, chunk=4, progress=False)

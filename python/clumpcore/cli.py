@@ -313,6 +313,7 @@ def cmd_library(a) -> int:
         check_output_file(a.path, "library path")
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
                                  seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
+                                 shape_check=a.shape_check,
                                  roundness=params(**_param_overrides(a)))
         rej = lib.rejected()
         if rej:
@@ -557,6 +558,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--min-area", type=float, default=2000.0,
                    help="real grains under this many pixels are left out (roundness unreliable below ~50 px)")
     b.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    b.add_argument("--shape-check", action="store_true",
+                   help="leave out clumps whose own R or S misses the grain's after the shape guard's retries")
     b.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="any roundness parameter (README table); repeatable")
     b.add_argument("--default", action="store_true",

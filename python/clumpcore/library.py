@@ -68,8 +68,10 @@ class LibraryClump:
 # building
 
 
-def _work_one(item, rp, cp):
-    """(kind, payload) -> (record dict, None) or (None, reason)."""
+def _work_one(item, rp, cp, shape_check: bool = False):
+    """(kind, payload) -> (record dict, None) or (None, reason). ``shape_check``: make the clump
+    with ``make_clump``'s shape guard and leave out clumps whose own R or S still misses the
+    grain's after every retry (the reason names both)."""
     kind, payload = item
     try:
         if kind == "synthetic":
@@ -82,7 +84,18 @@ def _work_one(item, rp, cp):
             outline, source, label, bbox = gs.grains[0].outline, "synthetic", spec.seed, gs.grains[0].bbox
         else:
             outline, source, label, bbox = payload["outline"], payload["source"], payload["label"], payload["bbox"]
-        c = _core.make_clump(outline, cp, rp)
+        if shape_check:
+            from .clump import make_clump
+
+            k = make_clump(np.asarray(outline, float), ar=cp.target_ar, max_dev=cp.max_dev or None,
+                           roundness=rp, max_circles=cp.max_circles, grid=cp.grid)
+            missed = [f for f in k.extra["flags"] if f.startswith("shape guard")]
+            if missed:
+                return None, missed[0]
+            c = {"circles": k.circles, "is_corner": k.is_corner, "ar": k.ar, "R": k.R_grain, "S": k.S_grain,
+                 "scale": k.scale, "grain_area": k.grain_area, "clump_area": k.clump_area, "polar": k.polar}
+        else:
+            c = _core.make_clump(outline, cp, rp)
         if len(c["circles"]) >= cp.max_circles and c["ar"] < cp.target_ar:
             return None, (f"stopped at the {cp.max_circles}-circle cap at AR {c['ar']:.3f} short of the "
                           f"target {cp.target_ar:.3f} (a spiral or very ragged outline)")
@@ -103,7 +116,7 @@ def _work_chunk(items, rp_dict, cp_dict):
     cp = clump_params(cp_dict["target_ar"], cp_dict["max_dev"] or None, cp_dict["max_circles"], cp_dict["grid"])
     recs, rej = [], []
     for it in items:
-        rec, why = _work_one(it, rp, cp)
+        rec, why = _work_one(it, rp, cp, bool(cp_dict.get("shape_check", False)))
         if rec is None:
             p = it[1]
             rej.append((p.get("source", "synthetic"), int(p.get("label", p.get("seed", 0))), why))
@@ -226,8 +239,14 @@ def _save_part(path, recs, rej):
 
 
 def _load_part(path):
-    with np.load(path, allow_pickle=False) as z:
-        return {k: z[k] for k in z.files}
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as e:
+        raise ValueError(f"{path}: a finished chunk of the interrupted build is unreadable ({e}); remove it "
+                         "and rerun: the build makes it again") from None
 
 
 def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None, kind="auto"):
@@ -258,7 +277,7 @@ class ClumpLibrary:
     def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
               diameter_px: int = 112, roundness=None, targeted: int = 0, kind: str = "auto",
-              _stop_after: int | None = None):
+              shape_check: bool = False, _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
 
@@ -274,7 +293,11 @@ class ClumpLibrary:
         ``min_area``: real grains smaller than this many pixels (default 2000, d ~ 50 px) are
         not filed: below that the roundness of a raster grain is unreliable (bench/RESULTS.md,
         accuracy against size). ``kind``: how images are read (see ``read_grains``). Every grain
-        left out is listed with its reason in the library (``rejected()``)."""
+        left out is listed with its reason in the library (``rejected()``). ``shape_check``: run
+        ``make_clump``'s shape guard on every grain (its retries, and the clump's own R and S
+        measured) and leave out the clumps that still miss their grain's R or S by more than its
+        tolerance; off by default (the clump maker alone files every clump, about twice as fast).
+        Clumps stopped by the circle cap short of the target area ratio are always left out."""
         for name, v in (("synthetic", synthetic), ("targeted", targeted)):
             if not (isinstance(v, (int, np.integer)) and v >= 0):
                 raise ValueError(f"{name} must be a whole number >= 0, got {v!r}")
@@ -287,6 +310,8 @@ class ClumpLibrary:
         cp = clump_params(ar)
         rp_d = _rparams_dict(rp)
         cp_d = {"target_ar": cp.target_ar, "max_dev": cp.max_dev, "max_circles": cp.max_circles, "grid": cp.grid}
+        if shape_check:     # recorded only when on, so earlier builds' settings stamps still match
+            cp_d["shape_check"] = True
         items, pre_rej = _items_from(list(sources) if not isinstance(sources, (str, os.PathLike)) else [sources],
                                      synthetic, seed, min_area, diameter_px, kind=kind)
         if not items:
