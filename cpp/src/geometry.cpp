@@ -129,8 +129,12 @@ Polygon validate_polygon(const Polygon& in) {
   Vec2 lo = p[0], hi = p[0];
   for (const Vec2& v : p) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
   if (!(std::abs(a) > 1e-12 * (hi - lo).squaredNorm())) {
-    // a crossing outline (a bowtie: its two lobes' areas cancel) is named as such
-    const auto hit = find_self_intersection(p);
+    // a crossing outline (a bowtie: its lobes' areas cancel) is named as such; collinear
+    // vertices (every fan triangle flat) are zero area
+    double lobes = 0;
+    for (size_t i = 1; i + 1 < p.size(); ++i) lobes += std::abs(cross(p[i] - p[0], p[i + 1] - p[0]));
+    const auto hit = lobes > 1e-12 * (hi - lo).squaredNorm() ? find_self_intersection(p)
+                                                             : std::pair<int, int>{-1, -1};
     if (hit.first >= 0) {
       std::ostringstream s;
       s << "outline is self-intersecting: edges " << hit.first << " and " << hit.second << " cross or overlap";
