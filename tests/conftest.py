@@ -11,3 +11,21 @@ def grains_dir():
     if not DATA.is_dir():
         pytest.skip(f"real grain data not present at {DATA}")
     return DATA
+
+
+def write_grain_image(path, shapes, gap: int = 10) -> None:
+    """One binary image (0/255) holding every (AnalyticShape, diameter_px) side by side, ``gap``
+    pixels apart and from the edges."""
+    import cv2
+    import numpy as np
+
+    from clumpcore import synthetic
+
+    tiles = [synthetic.rasterize(s, d, margin=6) for s, d in shapes]
+    h = max(t.shape[0] for t in tiles)
+    img = np.zeros((h + 2 * gap, sum(t.shape[1] + gap for t in tiles) + gap), np.uint8)
+    x = gap
+    for t in tiles:
+        img[gap:gap + t.shape[0], x:x + t.shape[1]] = t
+        x += t.shape[1] + gap
+    cv2.imwrite(str(path), 255 * img)

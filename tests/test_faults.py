@@ -32,6 +32,15 @@ def _copy(src, tmp_path, name):
     return dst
 
 
+def _tmpfs(mnt, options: str, what: str):
+    """Mount a tmpfs with ``options`` at ``mnt`` (root only; the test is skipped otherwise)."""
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip(f"needs root and tmpfs to make {what}")
+    return mnt
+
+
 def _read(path):
     with open(path, "rb") as f:
         return f.read()
@@ -186,11 +195,7 @@ def test_a_full_disk_is_an_oserror_and_the_old_file_survives(lib_path, tmp_path,
 
 def test_a_real_full_filesystem(tmp_path):
     """The library build on a 900 KB tmpfs: parts fit, the library does not (root only)."""
-    mnt = tmp_path / "small"
-    mnt.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=860k", "tmpfs", str(mnt)],
-                                           capture_output=True).returncode != 0:
-        pytest.skip("needs root and tmpfs to make a small filesystem")
+    mnt = _tmpfs(tmp_path / "small", "size=860k", "a small filesystem")
     try:
         code = ("import clumpcore as cc\nfrom concurrent.futures import ThreadPoolExecutor\n"
                 "with ThreadPoolExecutor(1) as ex:\n"
@@ -220,18 +225,9 @@ def test_new_files_honour_the_umask(tmp_path):
 
 # ---- interrupted and concurrent builds --------------------------------------------------------
 def _grain_image(path, shapes):
-    import cv2
+    from conftest import write_grain_image
 
-    from clumpcore import synthetic
-
-    tiles = [synthetic.rasterize(s, d, margin=6) for s, d in shapes]
-    h = max(t.shape[0] for t in tiles)
-    img = np.zeros((h + 20, sum(t.shape[1] + 10 for t in tiles) + 10), np.uint8)
-    x = 10
-    for t in tiles:
-        img[10:10 + t.shape[0], x:x + t.shape[1]] = t
-        x += t.shape[1] + 10
-    cv2.imwrite(str(path), 255 * img)
+    write_grain_image(path, shapes, gap=10)
 
 
 def test_resuming_after_the_sources_changed_is_refused(tmp_path):
@@ -371,11 +367,7 @@ def test_cli_checks_outputs_before_the_work(grain_folder, tmp_path):
 
 
 def test_cli_on_a_read_only_filesystem(grain_folder, tmp_path):
-    mnt = tmp_path / "ro"
-    mnt.mkdir()
-    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(mnt)],
-                                           capture_output=True).returncode != 0:
-        pytest.skip("needs root and tmpfs to make a read-only filesystem")
+    mnt = _tmpfs(tmp_path / "ro", "ro,size=64k", "a read-only filesystem")
     try:
         for args in (("measure", grain_folder / "good.png", "--csv", mnt / "t.csv"),
                      ("measure", grain_folder / "good.png", "--plot", mnt / "p"),

@@ -19,14 +19,9 @@ pytestmark = pytest.mark.filterwarnings("ignore:the library is sparse")
 
 def _canvas(path, shapes):
     """Write one binary image holding every (AnalyticShape, diameter_px), apart."""
-    tiles = [synthetic.rasterize(s, d, margin=6) for s, d in shapes]
-    h = max(t.shape[0] for t in tiles)
-    img = np.zeros((h + 20, sum(t.shape[1] + 10 for t in tiles) + 10), np.uint8)
-    x = 10
-    for t in tiles:
-        img[10:10 + t.shape[0], x:x + t.shape[1]] = t
-        x += t.shape[1] + 10
-    cv2.imwrite(str(path), 255 * img)
+    from conftest import write_grain_image
+
+    write_grain_image(path, shapes, gap=10)
 
 
 @pytest.fixture(scope="module")

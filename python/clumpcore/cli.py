@@ -35,23 +35,8 @@ def _reason_class(why: str) -> str:
     return re.split(r"[:(0-9]", str(why), maxsplit=1)[0].strip() or str(why)
 
 
-def check_output_file(path: str, what: str) -> None:
-    """Before long work: an output file must not be a folder, and its folder must be writable."""
-    if os.path.isdir(path):
-        raise ValueError(f"{what}: {path} is a folder, not a file")
-    d = os.path.dirname(os.path.abspath(path))
-    while not os.path.exists(d):
-        d = os.path.dirname(d)
-    if not os.path.isdir(d):
-        raise ValueError(f"{what}: {d} is a file, so {path} cannot be created")
-    if not os.access(d, os.W_OK | os.X_OK):
-        raise PermissionError(f"{what}: cannot write in {d} (permission denied)")
-
-
-def check_output_dir(path: str, what: str) -> None:
-    """Before long work: an output folder must be a folder (or creatable) and writable."""
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"{what}: {path} exists and is not a folder")
+def _writable_parent(path: str, what: str) -> None:
+    """The nearest existing folder above ``path`` must be a writable folder."""
     d = os.path.abspath(path)
     while not os.path.exists(d):
         d = os.path.dirname(d)
@@ -59,6 +44,20 @@ def check_output_dir(path: str, what: str) -> None:
         raise ValueError(f"{what}: {d} is a file, so {path} cannot be created")
     if not os.access(d, os.W_OK | os.X_OK):
         raise PermissionError(f"{what}: cannot write in {d} (permission denied)")
+
+
+def check_output_file(path: str, what: str) -> None:
+    """Before long work: an output file must not be a folder, and its folder must be writable."""
+    if os.path.isdir(path):
+        raise ValueError(f"{what}: {path} is a folder, not a file")
+    _writable_parent(os.path.dirname(os.path.abspath(path)), what)
+
+
+def check_output_dir(path: str, what: str) -> None:
+    """Before long work: an output folder must be a folder (or creatable) and writable."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"{what}: {path} exists and is not a folder")
+    _writable_parent(path, what)
 
 
 def _params_from_args(a):

@@ -170,6 +170,15 @@ def _abandon(executor) -> None:
         p.join(timeout=5)
 
 
+def _stop_pool(executor, own: bool, bar, failed: bool = False) -> bool:
+    """End a build's progress bar and, if the build made the pool (``own``), the pool: at once
+    after a failure or Ctrl-C (``_abandon``), else by a normal shutdown. Returns False."""
+    bar.close()
+    if own:
+        _abandon(executor) if failed else executor.shutdown()
+    return False
+
+
 def _process_pool(workers: int | None = None):
     from concurrent.futures import ProcessPoolExecutor
 
@@ -385,14 +394,9 @@ class ClumpLibrary:
                     complete = run(len(chunks), chunks2)
                     chunks = chunks + chunks2
             except BaseException:
-                if own:     # Ctrl-C or an error: drop the queued chunks, do not wait for them
-                    _abandon(executor)
-                    own = False
+                own = _stop_pool(executor, own, bar, failed=True)
                 raise
-            finally:
-                bar.close()
-                if own:
-                    executor.shutdown()
+            _stop_pool(executor, own, bar)
             if not complete:
                 return None  # interrupted on purpose (tests)
             _assemble(path, [part(i) for i in range(len(chunks))], pre_rej, gen)
@@ -473,14 +477,9 @@ class ClumpLibrary:
                 added += len(recs)
                 new_parts.append(recs)
         except BaseException:
-            if own:
-                _abandon(executor)
-                own = False
+            _stop_pool(executor, own, bar, failed=True)
             raise
-        finally:
-            bar.close()
-            if own:
-                executor.shutdown()
+        _stop_pool(executor, own, bar)
         after = supply(count, shape)
         if added:
             import tempfile
