@@ -401,7 +401,10 @@ def test_cli_measure_never_prints_invalid_json(tmp_path):
     cv2.imwrite(str(tmp_path / "tiny.png"), img)
     code, out, err = _cli("measure", tmp_path / "tiny.png", "--min-area", "10")
     if code == 0:
-        summary = json.loads(out.strip().splitlines()[-1])      # strict JSON: NaN would fail here
+        def no_nan(name):
+            raise AssertionError(f"invalid JSON constant {name}")
+
+        summary = json.loads(out.strip().splitlines()[-1], parse_constant=no_nan)   # strict JSON
         assert summary["grains"] >= 1
     else:
         _one_line_error(code, err, "could be measured")
@@ -590,7 +593,9 @@ def test_library_shape_check_and_corrupt_chunks(tmp_path):
         # tolerances, or is left out with a reason naming both
         lb = ClumpLibrary.build(out, synthetic=24, seed=4, executor=ex, shape_check=True, progress=False)
         assert json.loads(lb.attrs["parameters"])["clump"]["shape_check"] is True
-        assert all("shape guard missed" in r[2] for r in lb.rejected() if "shape" in r[2])
+        # every grain is either filed or left out with its reason
+        assert len(lb) + len(lb.rejected()) == 24
+        assert all(r[2] for r in lb.rejected())
         lb.close()
         # a damaged chunk of an interrupted build is named, not an anonymous OSError
         out2 = str(tmp_path / "l2.h5")

@@ -229,8 +229,9 @@ class _BuildLock:
         self.release()
 
 
-def _save_part(path, recs, rej):
-    """One finished chunk, written atomically."""
+def _save_part(path, recs, rej, rank: int | None = None):
+    """One finished chunk, written atomically; ``rank``: where its clumps file at each location
+    relative to other parts (see ``_assemble``; default 0)."""
     n = len(recs)
     off = np.zeros(n + 1, np.int64)
     if n:
@@ -243,6 +244,8 @@ def _save_part(path, recs, rej):
     arrays["is_corner"] = np.concatenate([r["is_corner"] for r in recs]) if n else np.zeros(0, bool)
     arrays["offset"] = off
     arrays["rejected"] = np.array([json.dumps(list(x)) for x in rej], dtype=str)
+    if rank is not None:
+        arrays["rank"] = np.full(n, rank, np.int64)
     with atomic_output(path, ".npz") as tmp, open(tmp, "wb") as f:
         np.savez(f, **arrays)
 
@@ -493,10 +496,7 @@ class ClumpLibrary:
                 np.savez(paths[0], **old)
                 for i, recs in enumerate(new_parts):
                     paths.append(os.path.join(td, f"new_{i}.npz"))
-                    _save_part(paths[-1], recs, [])
-                    z = _load_part(paths[-1])
-                    z["rank"] = np.full(len(recs), 1 << 40, np.int64) + i
-                    np.savez(paths[-1], **z)
+                    _save_part(paths[-1], recs, [], rank=(1 << 40) + i)   # after every old id
                 _assemble(out, paths, [], gen)
         elif out != path:
             shutil.copyfile(path, out)

@@ -117,12 +117,13 @@ def supply(counts: np.ndarray, dist: ShapeDistribution) -> dict:
     """How well a library (its ``counts`` map) supplies ``dist``: the probability mass on empty
     locations, the mean distance it moves to the nearest occupied one (R, S units), and the
     mean R and S a draw then has against the distribution's own (truncated to [0, 1]) means."""
-    d = draw_locations(counts, dist, 0, np.random.default_rng(0), max_shift=np.inf)
     occ = np.asarray(counts) > 0
+    if not occ.any():
+        raise ValueError("the library is empty")
     w = dist.grid_weights()
-    p, _ = _nearest_moved(occ, w)
+    p, shift = _nearest_moved(occ, w)
     g = np.arange(101) / 100.0
-    return {"empty_mass": d.empty_mass, "mean_shift": d.mean_shift,
+    return {"empty_mass": float(w[~occ].sum()), "mean_shift": shift,
             "target_mean": [float((w.sum(1) * g).sum()), float((w.sum(0) * g).sum())],
             "drawn_mean": [float((p.sum(1) * g).sum()), float((p.sum(0) * g).sum())],
             "occupied_cells": int(occ.sum())}
