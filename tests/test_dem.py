@@ -108,14 +108,20 @@ def test_blow_up_names_the_body_and_the_step():
         w.add_wall((-MM, -MM), (MM, -MM))
         return w
 
-    # a step 1.3 x the critical one (given explicitly: a safety factor above 1 is refused)
-    w = scene(dt=1.3 * scene(safety=1.0).critical_step())
+    # a step 1.3 x the critical one (given explicitly: a safety factor above 1 is refused),
+    # with the stability guard off (it would scale the disc's inertia until stable: below)
+    w = scene(dt=1.3 * scene(safety=1.0).critical_step(), guard=0.0)
     w.positions[0, 1] = -1e-9
     with pytest.raises(dem.SimulationError) as e:
         w.step(50_000)
     assert isinstance(e.value, RuntimeError)
     assert e.value.body == 0 and e.value.step > 0
     assert "body 0" in str(e.value)
+    # guarded, the same step is stable: the disc's inertia is scaled by about (1.3 / 0.8)²
+    g = scene(dt=1.3 * scene(safety=1.0).critical_step())
+    g.positions[0, 1] = -1e-9
+    g.step(50_000)
+    assert 1.3 ** 2 < float(np.asarray(g.guard_scale)[0]) < 3.0
 
 
 def test_bad_input_is_named():
@@ -255,3 +261,58 @@ def test_internal_arrays_are_read_only_copies_and_views_never_dangle():
     del w
     v[1, 0] = 2.0
     assert v.base is not None and v[1, 0] == 2.0
+
+
+def _flat_clump_on_a_wall(n_pebbles, guard, wall_safety=0.9):
+    """A light clump of n pebbles in a row resting on a wall (all n touch it), frictionless.
+    The step is set from one contact; n aligned contacts make a mode √n faster and √n more
+    damped (their dashpots add like their springs), which the step alone does not cover."""
+    w = dem.World(wall_safety=wall_safety, guard=guard)
+    w.set_material("particle", friction=0.0)
+    w.set_material("wall", friction=0.0)
+    r = 0.05 * MM
+    w.add_wall((-1 * MM, 0), (1 * MM, 0))
+    circles = [((i - (n_pebbles - 1) / 2) * r, 0.0, r) for i in range(n_pebbles)]
+    w.add_clump(np.array(circles), 0.0, r, 0.0)
+    w.step(20000)
+    weight = float(w.masses[0]) * 9.81
+    return w, abs(float(w.wall_forces()[0][1])) / weight
+
+
+@pytest.mark.parametrize("n", [3, 9])
+def test_stability_guard_brings_a_multi_contact_body_to_rest(n):
+    # unguarded, the resting state is unstable at this step: the clump hops on the wall and the
+    # wall carries no load at the sample; guarded, it rests with its weight on the wall
+    bare, load_bare = _flat_clump_on_a_wall(n, guard=0.0)
+    assert load_bare < 0.5 or bare.kinetic_energy() > 1e-12
+    w, load = _flat_clump_on_a_wall(n, guard=0.8)
+    assert load == pytest.approx(1.0, rel=1e-6)
+    assert w.kinetic_energy() < 1e-25
+    scale = np.asarray(w.guard_scale)
+    assert scale[0] > 1.0
+    # the factor is the smallest that is stable with the margin: n = 9 needs more than n = 3
+    assert scale[0] < (10.0 if n == 9 else 3.0)
+
+
+def test_stability_guard_costs_nothing_where_one_contact_sets_the_step():
+    # a single pebble on the wall is what the step was computed for: no scaling, same state
+    a, load_a = _flat_clump_on_a_wall(1, guard=0.8)
+    b, load_b = _flat_clump_on_a_wall(1, guard=0.0)
+    assert np.asarray(a.guard_scale)[0] == 1.0
+    assert a.state_hash() == b.state_hash()
+    with pytest.raises(cc.InputError, match="stability guard"):
+        dem.World(guard=1.5)
+
+
+def test_checkpoint_without_the_guard_fields_loads_with_the_guard_off():
+    # checkpoints written before the guard existed lack its two fields: they load, guard off
+    w, _ = _flat_clump_on_a_wall(3, guard=0.8)
+    s = w.get_state()
+    assert "guard_scale" in s and "params_guard" in s
+    old = {k: v for k, v in s.items() if k not in ("guard_scale", "params_guard")}
+    w2 = dem.World()
+    w2.set_state(old)
+    assert w2.params.guard == 0.0 and np.all(np.asarray(w2.guard_scale) == 1.0)
+    w3 = dem.World()
+    w3.set_state(s)
+    assert w3.params.guard == 0.8 and np.asarray(w3.guard_scale)[0] == np.asarray(w.guard_scale)[0]

@@ -93,6 +93,7 @@ void export_dem(pyb::module_& m) {
       .def_readwrite("skin", &dem::Params::skin)
       .def_readwrite("local_damping", &dem::Params::local_damping)
       .def_readwrite("max_overlap", &dem::Params::max_overlap)
+      .def_readwrite("guard", &dem::Params::guard)
       .def_readwrite("threads", &dem::Params::threads)
       .def_readwrite("parallel_min", &dem::Params::parallel_min)
       .def("check", &dem::Params::check);
@@ -197,6 +198,7 @@ void export_dem(pyb::module_& m) {
       .def_property_readonly("positions", [](pyb::object self) { return view(self.cast<World&>().pos_, 3, self); })
       .def_property_readonly("velocities", [](pyb::object self) { return view(self.cast<World&>().vel_, 3, self); })
       .def_property_readonly("forces", [](const World& w) { return frozen(w.frc_, 3); })
+      .def_property_readonly("guard_scale", [](const World& w) { return frozen(w.guard_scale(), 1); })
       .def_property_readonly("masses", [](const World& w) { return frozen(w.mass_, 1); })
       .def_property_readonly("inertias", [](const World& w) { return frozen(w.inertia_, 1); })
       .def_property_readonly("pebble_positions", [](const World& w) { return frozen(w.world_, 2); })

@@ -335,7 +335,7 @@ TEST_CASE("time step at the stability limit runs, past it the run stops with a b
   // one persistent contact (its fastest mode): a disc pressed onto a floor by strong gravity,
   // started at rest 1 % off its static overlap; the step is factor × the critical step (a
   // safety factor above 1 is refused, so past the limit the step is given explicitly)
-  auto pressed = [](double factor) {
+  auto pressed = [](double factor, double guard = 0.0) {
     auto build = [](Params p) {
       p.gravity = {0, -1e4};
       auto w = std::make_unique<World>(p);
@@ -347,6 +347,7 @@ TEST_CASE("time step at the stability limit runs, past it the run stops with a b
     };
     Params p;
     p.safety = 1.0;
+    p.guard = guard;  // the raw integrator's limit: the stability guard off unless asked
     const double dc = build(p)->critical_step();
     p.dt = factor * dc;
     auto w = build(p);
@@ -356,6 +357,9 @@ TEST_CASE("time step at the stability limit runs, past it the run stops with a b
     return std::fabs(w->pos_[1] + delta0) / delta0;
   };
   CHECK(pressed(0.98) < 1e-6);  // the 1 % offset has died out
+  // the guard scales the disc's inertia until the mode is stable: the same step then settles
+  CHECK(pressed(1.3, 0.8) < 1e-6);
+  CHECK(pressed(0.7, 0.8) == pressed(0.7));  // inside the margin (0.8 of the limit): untouched
   // growing oscillation: caught as a deep overlap or as the disc thrown out of the domain
   CHECK_THROWS_AS(pressed(1.3), SimulationError);
   try {

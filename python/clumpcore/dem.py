@@ -60,10 +60,10 @@ class World(_core.World):
     def __init__(self, *, thickness: float = 1e-3, gravity: Sequence[float] = (0.0, -9.81),
                  safety: float = 0.25, dt: float = 0.0, skin: float = 0.0,
                  local_damping: float = 0.0, max_overlap: float = 0.5, threads: int = 0,
-                 density: float = PAPER["density"], wall_safety: float = 0.0):
+                 density: float = PAPER["density"], wall_safety: float = 0.0, guard: float = 0.8):
         p = _core.DemParams()
         p.thickness, p.gravity, p.safety, p.dt, p.skin = thickness, tuple(gravity), safety, dt, skin
-        p.wall_safety = wall_safety
+        p.wall_safety, p.guard = wall_safety, guard
         p.local_damping, p.max_overlap, p.threads = local_damping, max_overlap, threads
         super().__init__(p)
         if not density > 0:

@@ -26,6 +26,8 @@ struct Saver {
   void sized_real(const char* n, std::vector<double>& v, size_t) { real(n, v); }
   template <class T>
   void sized_ints(const char* n, std::vector<T>& v, size_t) { ints(n, v); }
+  // optional: a field added after a format version; a checkpoint without it loads the default
+  void optional_real(const char* n, std::vector<double>& v, size_t, double) { real(n, v); }
 };
 
 // loading: each field must be there with the expected size
@@ -56,6 +58,10 @@ struct Loader {
     const auto& f = get(n).integer;
     if (f.size() != want) bad(n, f.size(), want);
     v.assign(f.begin(), f.end());
+  }
+  void optional_real(const char* n, std::vector<double>& v, size_t want, double fill) {
+    if (in.find(n) == in.end()) return v.assign(want, fill);
+    sized_real(n, v, want);
   }
   double one_real(const char* n) const {
     const auto& f = get(n).real;
@@ -106,6 +112,11 @@ void World::visit_state(F& f) {
     params_.dt = pr[4], params_.skin = pr[5], params_.local_damping = pr[6], params_.max_overlap = pr[7];
     params_.wall_safety = pr[8];
     params_.threads = static_cast<int>(pi[0]), params_.parallel_min = static_cast<int>(pi[1]);
+  }
+  std::vector<double> pg{params_.guard, guard_valid_ ? 1.0 : 0.0};
+  f.optional_real("params_guard", pg, 2, 0.0);  // before 0.6.0: no guard
+  if (!saving) {
+    params_.guard = pg[0], guard_valid_ = pg[1] != 0;
     params_.check();
   }
   std::vector<double> mpp, mpw;
@@ -126,6 +137,7 @@ void World::visit_state(F& f) {
   f.sized_real("pos", pos_, 3 * nb), f.sized_real("vel", vel_, 3 * nb), f.sized_real("frc", frc_, 3 * nb);
   f.sized_real("inertia", inertia_, nb), f.sized_real("reach", reach_, nb), f.sized_real("arm", arm_, nb);
   f.sized_real("size", size_, nb);
+  f.optional_real("guard_scale", stab_, nb, 1.0);
   f.sized_ints("first", first_, nb + 1);
   f.real("radius", rad_);
   const size_t np = rad_.size();

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
+
 #include "clumpcore/clump.hpp"
 #include "clumpcore/threads.hpp"
 
@@ -66,6 +68,9 @@ void Params::check() const {
   if (!(local_damping >= 0 && local_damping < 1))
     throw InputError("local_damping must be in [0, 1)");
   if (!(max_overlap > 0 && max_overlap <= 1)) throw InputError("max_overlap must be in (0, 1]");
+  if (!(guard >= 0 && guard <= 1))
+    throw InputError("stability guard must be in [0, 1] (0: off; a body is scaled when its fastest mode "
+                     "needs less than guard x its stable step), got " + std::to_string(guard));
   resolve_threads(threads, "DEM world");
   if (parallel_min < 1) throw InputError("parallel_min must be >= 1");
 }
@@ -125,6 +130,7 @@ int World::add_clump(const std::vector<Circle>& circles, Vec2 pos, double theta,
   frc_.insert(frc_.end(), {0.0, 0.0, 0.0});
   mass_.push_back(density * area * t);
   inertia_.push_back(density * polar * t);
+  stab_.push_back(1.0);
   size_.push_back(std::sqrt(area / M_PI));
   double reach = 0, arm = 0;
   for (const auto& c : circles) {
@@ -172,7 +178,7 @@ void World::set_domain(Vec2 lo, Vec2 hi) {
 void World::set_material(bool wall_pair, const Material& m) {
   m.check(wall_pair ? "particle-wall" : "particle-particle");
   (wall_pair ? mat_pw_ : mat_pp_) = m;
-  dt_valid_ = false;  // the next step uses it; forces of this state stand
+  dt_valid_ = guard_valid_ = false;  // the next step uses it; forces of this state stand
 }
 
 void World::set_wall_friction(int wall, double friction) {
@@ -180,7 +186,7 @@ void World::set_wall_friction(int wall, double friction) {
     throw InputError("no wall " + std::to_string(wall));
   if (!std::isfinite(friction)) throw InputError("wall friction must be finite (< 0: the material's)");
   walls_[wall].friction = friction;
-  dt_valid_ = false;
+  dt_valid_ = guard_valid_ = false;
 }
 
 bool World::wall_friction_used() const {
@@ -244,13 +250,104 @@ double World::dt() {
   return dt_;
 }
 
+void World::update_guard() {
+  // The time step comes from one contact per body (critical_modes). A body held by several
+  // contacts in one direction (a flat face on a wall, a light clump wedged between two others)
+  // has a faster mode, and a more damped one: its contacts' dashpots add up as their springs do,
+  // and an explicit step is stable only below 2(sqrt(1+ζ²) − ζ)/ω. With K = Σ k·g·gᵀ and
+  // C = Σ c·g·gᵀ over its contacts, g = (n, r×n) (and the tangent with friction), the fastest
+  // mode is the top eigenpair (ω², v) of M^-½ K M^-½ and ζ = vᵀ M^-½ C M^-½ v / 2ω. Where dt
+  // exceeds guard × that mode's stable step, the body's inertia (mass and moment alike; its
+  // weight stays) is scaled until it is stable, as density scaling does in quasi-static DEM.
+  // Computed at each neighbour-list rebuild from the pairs within the skin (every contact that
+  // can touch before the next rebuild). A particle contact counts twice (an identical partner
+  // moving opposite), as critical_modes does.
+  const int n = n_bodies();
+  stab_.assign(n, 1.0);
+  guard_valid_ = true;
+  if (!(params_.guard > 0) || !(dt_ > 0) || n == 0) return;
+  const double t = params_.thickness;
+  std::vector<double> K(6 * static_cast<size_t>(n), 0.0), C(6 * static_cast<size_t>(n), 0.0);
+  auto add = [&](int b, double k, double c, double nx, double ny, double ax, double ay) {
+    const double g[3] = {nx, ny, crs(ax, ay, nx, ny)};
+    const double gg[6] = {g[0] * g[0], g[0] * g[1], g[0] * g[2], g[1] * g[1], g[1] * g[2], g[2] * g[2]};
+    for (int e = 0; e < 6; ++e) K[6 * b + e] += k * gg[e], C[6 * b + e] += c * gg[e];
+  };
+  auto pair = [&](int b, const Material& m, double k, double meff, bool fric, double nx, double ny,
+                  double ax, double ay, double times) {
+    add(b, times * k, times * 2 * m.beta_n * std::sqrt(meff * k), nx, ny, ax, ay);
+    if (fric) {
+      const double ks = k / m.kappa;
+      add(b, times * ks, times * 2 * m.beta_s * std::sqrt(meff * ks), -ny, nx, ax, ay);
+    }
+  };
+  const bool fpp = mat_pp_.friction > 0;
+  const double near = 0.25 * skin_;  // contacts touching or about to: most of a rebuild interval
+  for (size_t c = 0; c < pp_a_.size(); ++c) {
+    const int p = pp_a_[c], q = pp_b_[c], i = owner_[p], j = owner_[q];
+    const double dx = world_[2 * q] - world_[2 * p], dy = world_[2 * q + 1] - world_[2 * p + 1];
+    const double d = std::hypot(dx, dy);
+    if (!(d > 0) || d > rad_[p] + rad_[q] + near) continue;
+    const double nx = dx / d, ny = dy / d;
+    const double cx = world_[2 * p] + nx * rad_[p], cy = world_[2 * p + 1] + ny * rad_[p];
+    const double k = kn_pebbles(mat_pp_, t, rad_[p], rad_[q]);
+    const double meff = mass_[i] * mass_[j] / (mass_[i] + mass_[j]);
+    for (int b : {i, j}) {
+      const double times = std::min(2.0, 1.0 + mass_[b] / mass_[b == i ? j : i]);
+      pair(b, mat_pp_, k, meff, fpp, nx, ny, cx - pos_[3 * b], cy - pos_[3 * b + 1], times);
+    }
+  }
+  for (size_t c = 0; c < pw_w_.size(); ++c) {
+    const Wall& wl = walls_[pw_w_[c]];
+    const int p = pw_p_[c], b = owner_[p];
+    const Vec2 x(world_[2 * p], world_[2 * p + 1]);
+    const Vec2 c0 = closest_on_segment(wl.a, wl.b, x);
+    const double d = (x - c0).norm();
+    if (!(d > 0) || d > rad_[p] + near) continue;
+    const double nx = (x.x() - c0.x()) / d, ny = (x.y() - c0.y()) / d;
+    const double ax = x.x() - nx * rad_[p] - pos_[3 * b], ay = x.y() - ny * rad_[p] - pos_[3 * b + 1];
+    const double mu = wl.friction >= 0 ? wl.friction : mat_pw_.friction;
+    pair(b, mat_pw_, kn_wall(mat_pw_, t), mass_[b], mu > 0, nx, ny, ax, ay, 1.0);
+  }
+  auto scaled = [](const double* m, double sm, double si) {
+    Eigen::Matrix3d A;
+    A << m[0] * sm * sm, m[1] * sm * sm, m[2] * sm * si,
+         m[1] * sm * sm, m[3] * sm * sm, m[4] * sm * si,
+         m[2] * sm * si, m[4] * sm * si, m[5] * si * si;
+    return A;
+  };
+  for (int b = 0; b < n; ++b) {
+    const double* k = &K[6 * b];
+    if (k[0] + k[3] + k[5] == 0) continue;
+    const double sm = 1 / std::sqrt(mass_[b]), si = 1 / std::sqrt(inertia_[b]);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scaled(k, sm, si));
+    const double lam = es.eigenvalues()(2);
+    if (!(lam > 0)) continue;
+    const Eigen::Vector3d v = es.eigenvectors().col(2);
+    const double omega = std::sqrt(lam);
+    // scaling the inertia by s divides ω by √s and ζ by √s: find the smallest stable s
+    const double zeta = std::max(0.0, v.dot(scaled(&C[6 * b], sm, si) * v)) / (2 * omega);
+    auto stable = [&](double s) {
+      return dt_ <= params_.guard * dem::critical_step(omega / std::sqrt(s), zeta / std::sqrt(s));
+    };
+    if (stable(1.0)) continue;
+    double lo = 1.0, hi = 2.0;
+    while (!stable(hi)) lo = hi, hi *= 2;
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (stable(mid) ? hi : lo) = mid;
+    }
+    stab_[b] = hi;
+  }
+}
+
 // ---- stages ------------------------------------------------------------------------------------
 
 void World::kick(double h) {
   const int n = n_bodies();
 #pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
   for (int b = 0; b < n; ++b) {
-    const double im = h / mass_[b], ii = h / inertia_[b];
+    const double im = h / (mass_[b] * stab_[b]), ii = h / (inertia_[b] * stab_[b]);
     vel_[3 * b] += frc_[3 * b] * im;
     vel_[3 * b + 1] += frc_[3 * b + 1] * im;
     vel_[3 * b + 2] += frc_[3 * b + 2] * ii;
@@ -380,6 +477,7 @@ void World::rebuild_lists() {
   pw_out_.assign(4 * pw_w_.size(), 0.0);
   pw_touch_.assign(pw_w_.size(), 0);
   rebuild_incidence();
+  update_guard();
 
   ref_pos_ = pos_;
   wall_ref_.resize(walls_.size());
@@ -623,6 +721,7 @@ void World::prepare() {
     body_forces();
     forces_valid_ = true;
   }
+  if (!guard_valid_) update_guard();
 }
 
 void World::step(long long n) {

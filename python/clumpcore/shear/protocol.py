@@ -55,6 +55,7 @@ class ShearConfig:
     beta: float = 0.5                    # beta_n = beta_s
     safety: float = 0.25                 # time step / critical step of the pebble contacts
     wall_safety: float = 0.7             # ... of the wall contacts (20x stiffer: they dominate)
+    guard: float = 0.8                   # stability guard (dem.World): 0 off
     rain_gravity: float = 100.0          # gravity boost while raining
     rain_damping: float = 0.0            # local damping while raining (it slows the fall)
     rain_energy: float = 0.01            # raining ends when KE < this x M g_rain H/2
@@ -93,6 +94,8 @@ class ShearConfig:
         for name in ("prep_damping", "rain_damping"):
             if not 0 <= getattr(self, name) < 1:
                 raise ValueError(f"{name} must be in [0, 1), got {getattr(self, name)}")
+        if not 0 <= self.guard <= 1:
+            raise ValueError(f"guard must be in [0, 1] (0: off), got {self.guard}")
         if not 0 < self.porosity < 1:
             raise ValueError(f"porosity must be in (0, 1), got {self.porosity}")
         if not (self.mass_floor >= 0 and math.isfinite(self.mass_floor)):
@@ -220,7 +223,7 @@ class DirectShear:
         L, H = c.box
         spec = self.spec
         w = dem.World(thickness=c.thickness_mm * 1e-3, safety=c.safety, wall_safety=c.wall_safety,
-                      threads=c.threads, density=c.density)
+                      threads=c.threads, density=c.density, guard=c.guard)
         mu = c.mu_consolidate
         w.set_material("particle", modulus=c.modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
         w.set_material("wall", modulus=c.wall_modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
@@ -294,7 +297,7 @@ class DirectShear:
         y = float(np.max(w.pebble_positions[:, 1] + w.pebble_radii)) + 0.02 * self.info["d50_mm"] * 1e-3
         add_cap(w, box, y, sigma, alpha=c.cap_alpha, vmax=c.cap_vmax, ki=c.cap_ki)
         p = w.params
-        p.local_damping = c.prep_damping
+        p.local_damping, p.guard = c.prep_damping, c.guard
         w.params = p
         w.record_every = c.check_steps
         hold = [0]
@@ -315,7 +318,8 @@ class DirectShear:
                          wall_s_consolidate=time.perf_counter() - t0,
                          cap_stress_consolidated=float(w.servo_stress()[0]),
                          unbalanced_consolidated=float(w.unbalanced_ratio()),
-                         coordination_consolidated=float(w.coordination()))
+                         coordination_consolidated=float(w.coordination()),
+                         **self._guard_stats("consolidated"))
         self.stage = "consolidated"
         self._checkpoint("consolidated")
         if self.out is not None:
@@ -332,7 +336,7 @@ class DirectShear:
         sigma = c.sigma_kpa * 1e3
         if self.stage == "consolidated":
             p = w.params
-            p.local_damping = 0.0
+            p.local_damping, p.guard = 0.0, c.guard
             w.params = p
             w.set_material("particle", friction=c.friction_shear)
             w.set_material("wall", friction=c.friction_wall)
@@ -372,6 +376,10 @@ class DirectShear:
                     self.info["band_mark"] = int(w.steps_done)
                 self._run_chunks(n, bar)
                 self.info["wall_s_shear"] += time.perf_counter() - t0
+                g = self._guard_stats("shear")
+                self.info["guard_bodies_shear_max"] = max(self.info.get("guard_bodies_shear_max", 0),
+                                                          g["guard_bodies_shear"])
+                self.info["guard_max_shear"] = max(self.info.get("guard_max_shear", 1.0), g["guard_max_shear"])
                 ux = float(w.wall_moved()[box.bottom, 0] - self.info["ux0"])
                 self._check_escapes(ux, float(w.wall_points()[box.cap, 1]))
                 if w.steps_done - start < total:
@@ -434,6 +442,12 @@ class DirectShear:
         finally:
             if bar is not None:
                 bar.close()
+
+    def _guard_stats(self, stage: str) -> dict:
+        """How many bodies the stability guard scales now (their inertia), and the largest factor."""
+        g = np.asarray(self.world.guard_scale)
+        return {f"guard_bodies_{stage}": int(np.count_nonzero(g > 1.0)),
+                f"guard_max_{stage}": float(g.max()) if g.size else 1.0}
 
     def _check_escapes(self, ux: float, y_cap: float) -> None:
         out = escaped(self.world.positions, self.box, ux, y_cap)
@@ -502,7 +516,10 @@ class DirectShear:
                    "mass_floor_bodies": self.info["mass_floor_bodies"],
                    "mass_floor_area_fraction": self.info["mass_floor_area_fraction"],
                    "dropped_fines_fraction": self.info["dropped_fines_fraction"],
-                   "coordination_consolidated": self.info["coordination_consolidated"]})
+                   "coordination_consolidated": self.info["coordination_consolidated"],
+                   "guard": c.guard,
+                   **{k: self.info.get(k) for k in ("guard_bodies_consolidated", "guard_max_consolidated",
+                                                     "guard_bodies_shear_max", "guard_max_shear")}})
 
     @staticmethod
     def _band_thickness(p0: np.ndarray, p1: np.ndarray, d50: float) -> float:

@@ -40,6 +40,9 @@ struct Params {
   double local_damping = 0;      // Cundall's local damping coefficient, 0 ≤ a < 1
   double max_overlap = 0.5;      // blow-up when an overlap exceeds this fraction of the smaller
                                  // body's equal-area radius (a disc: its radius)
+  double guard = 0.8;            // stability guard: a body whose contacts (with their directions
+                                 // and lever arms) give a mode faster than guard · its stable
+                                 // step gets its inertia scaled until stable (0: off)
   int threads = 0;               // OpenMP threads; 0: all
   int parallel_min = 2048;       // loops shorter than this run on one thread (same results)
   void check() const;
@@ -96,7 +99,7 @@ class World {
   const Material& material(bool wall_pair) const { return wall_pair ? mat_pw_ : mat_pp_; }
   Params& params() { return params_; }
   const Params& params() const { return params_; }
-  void touch() { dt_valid_ = skin_valid_ = false; }  // call after editing params() or masses
+  void touch() { dt_valid_ = skin_valid_ = guard_valid_ = false; }  // call after editing params() or masses
 
   // ---- running -----------------------------------------------------------------------------
   void step(long long n);
@@ -112,6 +115,8 @@ class World {
   Energy energy() const;
   double kinetic_energy() const;
   double unbalanced_ratio() const;
+  /// per body: the inertia factor the stability guard applies (1: none)
+  const std::vector<double>& guard_scale() const { return stab_; }
   double coordination() const;
   int contacts() const;
   int neighbour_pairs() const { return static_cast<int>(pp_a_.size()); }
@@ -133,6 +138,7 @@ class World {
   int n_pebbles() const { return static_cast<int>(rad_.size()); }
   std::vector<double> pos_, vel_, frc_;          // 3 per body: x, y, theta
   std::vector<double> mass_, inertia_, reach_;   // per body; reach: bounding radius
+  std::vector<double> stab_;                     // per body: inertia factor of the stability guard
   std::vector<double> size_;                     // per body: equal-area radius (blow-up scale)
   std::vector<double> arm_;                      // per body: farthest pebble centre from the COM
   std::vector<int32_t> first_;                   // pebbles of body b: first_[b] .. first_[b+1]
@@ -161,6 +167,7 @@ class World {
   [[noreturn]] void fail_overlap(int pair, bool wall) const;
   void rebuild_incidence();
   double critical_modes(bool particles, bool walls);
+  void update_guard();
   template <class F>
   void visit_state(F& f);
 
@@ -170,6 +177,7 @@ class World {
   bool dt_valid_ = false, forces_valid_ = false, lists_valid_ = false, all_discs_ = true;
   mutable bool initial_eval_ = false;  // inside the force evaluation of a state as placed
   bool skin_valid_ = false;
+  bool guard_valid_ = false;
   long long step_ = 0, rebuilds_ = 0;
   double time_ = 0;
   bool domain_set_ = false, domain_user_ = false;
