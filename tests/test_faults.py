@@ -605,3 +605,36 @@ def test_library_shape_check_and_corrupt_chunks(tmp_path):
         part.write_bytes(b"not a zip")
         with pytest.raises(ValueError, match=f"{part.name}: a finished chunk .* unreadable"):
             ClumpLibrary.build(out2, synthetic=8, seed=1, executor=ex, chunk=4, progress=False)
+
+
+def test_ctrl_c_stops_a_long_step_call_between_steps():
+    # one World.step call of many steps: a SIGINT lands between two steps (the call runs in
+    # chunks of about 0.2 s), the state stays whole, and the run continues from where it stopped
+    import signal
+    import threading
+
+    class Stop(Exception):
+        pass
+
+    def handler(signum, frame):
+        raise Stop()
+
+    old = signal.signal(signal.SIGINT, handler)
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    try:
+        w = cc.dem.disc_scene(200, seed=0).world
+        timer.start()
+        with pytest.raises(Stop):
+            w.step(10**9)  # hours if not stopped
+        timer.join()
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, old)
+    done = w.steps_done
+    assert 0 < done < 10**9
+    ref = cc.dem.disc_scene(200, seed=0).world
+    ref.step(done)
+    assert ref.state_hash() == w.state_hash()
+    w.step(100)
+    ref.step(100)
+    assert ref.state_hash() == w.state_hash()

@@ -1,4 +1,5 @@
 // clumpcore._core: the DEM world, its parameters, materials, walls and servos.
+#include <chrono>
 #include <pybind11/stl.h>
 
 #include "clumpcore/dem/world.hpp"
@@ -167,10 +168,24 @@ void export_dem(pyb::module_& m) {
            pyb::arg("kind"))
       .def("step",
            [](World& w, long long n) {
-             pyb::gil_scoped_release nogil;
-             w.step(n);
+             if (n < 0) throw InputError("step: n must be >= 0");
+             // in chunks of about 0.2 s, so that Ctrl-C (a pending Python signal) stops a long
+             // call between two steps; the chunking does not change the result
+             long long done = 0, chunk = 1;
+             while (done < n) {
+               const long long k = std::min(chunk, n - done);
+               const auto t0 = std::chrono::steady_clock::now();
+               {
+                 pyb::gil_scoped_release nogil;
+                 w.step(k);
+               }
+               done += k;
+               const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+               chunk = std::clamp<long long>(s > 0 ? static_cast<long long>(k * 0.2 / s) : 2 * k, 1, 1 << 20);
+               if (done < n && PyErr_CheckSignals() != 0) throw pyb::error_already_set();
+             }
            },
-           pyb::arg("n"), "Run n steps in C++ (the GIL is released).")
+           pyb::arg("n"), "Run n steps in C++ (the GIL is released; Ctrl-C stops it between steps).")
       .def_property_readonly("dt", [](World& w) { return w.dt(); })
       .def("critical_step", &World::critical_step)
       .def("critical_step_particles", &World::critical_step_particles)
