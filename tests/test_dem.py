@@ -316,3 +316,15 @@ def test_checkpoint_without_the_guard_fields_loads_with_the_guard_off():
     w3 = dem.World()
     w3.set_state(s)
     assert w3.params.guard == 0.8 and np.asarray(w3.guard_scale)[0] == np.asarray(w.guard_scale)[0]
+
+
+def test_step_zero_prepares_the_state_as_placed():
+    # step(0) evaluates the placed state (pebble positions, forces) without stepping
+    w = dem.World()
+    w.add_clump(np.array([[-0.2 * MM, 0, 0.3 * MM], [0.2 * MM, 0, 0.3 * MM]]), 1 * MM, 2 * MM, 0.5)
+    w.step(0)
+    assert w.steps_done == 0
+    p = np.asarray(w.pebble_positions)
+    c, s = math.cos(0.5), math.sin(0.5)
+    assert p[1] == pytest.approx([1 * MM + 0.2 * MM * c, 2 * MM + 0.2 * MM * s], abs=1e-12)
+    assert np.asarray(w.forces)[0, 1] == pytest.approx(float(w.masses[0]) * -9.81, rel=1e-12)

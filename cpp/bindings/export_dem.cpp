@@ -172,6 +172,10 @@ void export_dem(pyb::module_& m) {
              // in chunks of about 0.2 s, so that Ctrl-C (a pending Python signal) stops a long
              // call between two steps; the chunking does not change the result
              long long done = 0, chunk = 1;
+             if (n == 0) {  // step(0) prepares: pebble positions and forces of the state as it is
+               pyb::gil_scoped_release nogil;
+               w.step(0);
+             }
              while (done < n) {
                const long long k = std::min(chunk, n - done);
                const auto t0 = std::chrono::steady_clock::now();

@@ -6,7 +6,7 @@ turning them into corner-preserving clumps, clump libraries and virtual specimen
 DEM engine (``clumpcore.dem``).
 """
 from ._core import InputError, ComputeError  # noqa: F401
-from .image import Grain, GrainSet, read_grains, grains_from_mask, mask_of_outline, rotated_masks
+from .image import Grain, GrainSet, read_grains, grains_from_mask, grains_from_labels, mask_of_outline, rotated_masks
 from .shape import Measurement, RoundnessParams, measure, measure_many, params
 from .clump import Clump, make_clump, clump_params, DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL
 from .library import ClumpLibrary
@@ -20,7 +20,7 @@ from . import shear
 __version__ = "0.6.0"
 
 __all__ = [
-    "Grain", "GrainSet", "read_grains", "grains_from_mask", "mask_of_outline", "rotated_masks",
+    "Grain", "GrainSet", "read_grains", "grains_from_mask", "grains_from_labels", "mask_of_outline", "rotated_masks",
     "Measurement", "RoundnessParams", "measure", "measure_many", "params",
     "Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_R_TOL", "DEFAULT_S_TOL", "ClumpLibrary",
     "RosinRammler", "TabulatedPSD", "fractions", "ShapeDistribution", "Specimen", "make_specimen", "PRESETS",

@@ -102,7 +102,7 @@ def _read_inputs(a, what: str):
     from .image import read_grains
 
     gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area, strict=getattr(a, "strict", False),
-                     split_merged=getattr(a, "split_merged", False))
+                     split_merged=getattr(a, "split_merged", False), edge_margin=a.edge_margin, pattern=a.glob)
     for src, lab, why in gs.skipped:
         print(f"skipped {os.path.basename(src)}{'' if lab < 0 else f'#{lab}'}: {why}", file=sys.stderr)
     for g in gs.merged:
@@ -312,6 +312,7 @@ def cmd_library(a) -> int:
         check_output_file(a.path, "library path")
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
                                  seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
+                                 edge_margin=a.edge_margin, pattern=a.glob,
                                  shape_check=a.shape_check,
                                  roundness=params(**_param_overrides(a)))
         rej = lib.rejected()
@@ -409,7 +410,8 @@ def cmd_specimen(a) -> int:
                              "--D, --lam and --mean")
         if a.pixel_size_mm is None:
             raise ValueError("--from-grains needs --pixel-size-mm (the size of one pixel in mm)")
-        soil = from_grains(a.from_grains, a.pixel_size_mm, psd=a.psd, shape=a.shape, kind=a.kind)
+        soil = from_grains(a.from_grains, a.pixel_size_mm, psd=a.psd, shape=a.shape, kind=a.kind,
+                           edge_margin=a.edge_margin, pattern=a.glob)
         psd, shape = soil.psd, soil.shape
         print(json.dumps({"from_grains": soil.report}, default=float), file=sys.stderr)
     elif a.shear:
@@ -524,6 +526,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--csv", help="write the table here (atomically)")
     m.add_argument("--plot", metavar="DIR", help="write one picture per grain into DIR")
     m.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    m.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
+        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
+    m.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
     m.add_argument("--min-area", dest="min_area", type=float, default=100.0, help="pixels")
     m.add_argument("--threads", type=int, default=0, help="0: all cores")
     m.add_argument("--strict", action="store_true", help="stop at the first unreadable file")
@@ -538,6 +543,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also stop at this Hausdorff deviation (units of d); 0: off")
     c.add_argument("--plot", help="picture path (one grain) or prefix (several)")
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    c.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
+        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
+    c.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
     c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
     c.add_argument("--strict", action="store_true", help="stop at the first unreadable file or failed grain")
     c.add_argument("--split-merged", action="store_true", help="cut likely touching grains apart first")
@@ -557,6 +565,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--min-area", type=float, default=2000.0,
                    help="real grains under this many pixels are left out (roundness unreliable below ~50 px)")
     b.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    b.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
+        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
+    b.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
     b.add_argument("--shape-check", action="store_true",
                    help="leave out clumps whose own R or S misses the grain's after the shape guard's retries")
     b.add_argument("--param", action="append", metavar="NAME=VALUE",
@@ -603,6 +614,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--shape", choices=["gaussian", "empirical"], default="gaussian",
                     help="(R, S): the fitted 2-D Gaussian, or the measured pairs")
     sp.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    sp.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
+        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
+    sp.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
     sp.add_argument("--shear", metavar="DIR", help="run the direct shear test on it (box at --scale) into DIR")
     sp.add_argument("--scale", type=float, default=0.3, help="box scale for --shear")
     sp.add_argument("--state", choices=["dense", "loose"], default="dense", help="for --shear")

@@ -7,6 +7,7 @@ listed in ``GrainSet.skipped`` with the reason.
 """
 from __future__ import annotations
 
+import fnmatch
 import json
 import math
 import os
@@ -185,13 +186,59 @@ def _split_lobes(crop: np.ndarray, markers: np.ndarray, dt: np.ndarray) -> list:
     return [(lab == i).astype(np.uint8) for i in range(1, n + 1)]
 
 
+EDGE_MARGIN = 3   # px of clearance a grain needs from the image edge (or a mask's frame)
+_FRAME_MAX = 4    # px: a grain-free band along the edge of a 0/1/2 mask wider than this is a margin, not a frame
+
+
+def _check_edge_margin(m) -> int:
+    if not (isinstance(m, (int, np.integer)) and m >= 1):
+        raise ValueError(f"edge_margin must be an integer >= 1 (pixels of clearance from the image edge), got {m!r}")
+    return int(m)
+
+
+def frame_widths(grain: np.ndarray) -> tuple:
+    """Widths (top, bottom, left, right) of the frame of a segmentation mask: the consecutive
+    rows/columns along each edge holding no grain pixel (``grain`` true), if at most 4 px (a wider
+    grain-free band is a margin of background, 0 here). Masks of
+    segmenteverygrain draw such a 1-2 px frame of 0 or 2; a grain against it is cut by it."""
+    g = np.asarray(grain, bool)
+
+    def run(lines):
+        k = 0
+        for line in lines[:_FRAME_MAX + 1]:
+            if line.any():
+                break
+            k += 1
+        return k if k <= _FRAME_MAX else 0
+
+    return run(g), run(g[::-1]), run(g.T), run(g.T[::-1])
+
+
+def _edge_reason(bbox, shape, margin: int, frame=(0, 0, 0, 0)):
+    """Why a grain with this bounding box (x0, y0, w, h) is too near the image edge, or None."""
+    x0, y0, bw, bh = bbox
+    h, w = shape
+    gaps = (y0 - frame[0], h - (y0 + bh) - frame[1], x0 - frame[2], w - (x0 + bw) - frame[3])
+    near = min(gaps)
+    if near >= margin:
+        return None
+    if not any(frame) and near == 0:
+        return "touches the image border (grain is cut)"
+    where = "the mask's frame" if any(frame) else "the image edge"
+    return (f"{near} px from {where} (edge_margin {margin} px): likely cut by it")
+
+
 def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
                      connectivity: int = 8, tolerance: float = 0.0,
-                     max_hole_px: float = 4, split_merged: bool = False) -> GrainSet:
+                     max_hole_px: float = 4, split_merged: bool = False,
+                     edge_margin: int = EDGE_MARGIN, frame=(0, 0, 0, 0)) -> GrainSet:
     """Split a boolean foreground mask into grains (connected components).
 
-    Components touching the border, with holes larger than ``max_hole_px`` pixels (smaller
-    pin-holes are filled), or smaller than ``min_area`` pixels are skipped with a reason. ``tolerance`` > 0 simplifies outlines to within that many pixels.
+    Components with less than ``edge_margin`` pixels of clearance from the image edge (or from
+    the inner edge of ``frame``, the widths of a frame along the edges: see ``frame_widths``),
+    with holes larger than ``max_hole_px`` pixels (smaller pin-holes are filled), or smaller
+    than ``min_area`` pixels are skipped with a reason. ``tolerance`` > 0 simplifies outlines
+    to within that many pixels.
     A component made of lobes joined by narrow necks (see ``NECK``), the look of touching grains
     thresholded together, gets ``Grain.lobes`` > 1 (listed by ``GrainSet.merged``); with
     ``split_merged`` it is cut into its lobes by a distance-transform watershed instead.
@@ -200,13 +247,14 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
 
     fg = _binary(fg, source)
     _check_min_area(min_area)
+    edge_margin = _check_edge_margin(edge_margin)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=connectivity)
     out = GrainSet()
-    h, w = fg.shape
     for k in range(1, n):
         x0, y0, bw, bh, area = (int(v) for v in stats[k])
-        if x0 == 0 or y0 == 0 or x0 + bw == w or y0 + bh == h:
-            out.skipped.append((source, k, "touches the image border (grain is cut)"))
+        why = _edge_reason((x0, y0, bw, bh), fg.shape, edge_margin, frame)
+        if why:
+            out.skipped.append((source, k, why))
             continue
         if area < min_area:
             out.skipped.append((source, k, f"too small: {area} px < min_area {min_area:g} px"))
@@ -270,7 +318,64 @@ def rotated_masks(img, angles) -> list:
             for a in angles]
 
 
-def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: bool = False) -> GrainSet:
+def _looks_like_labels(gray: np.ndarray) -> bool:
+    """An integer image wider than 8 bits, with more than 3 values and piecewise constant (most
+    pixels equal their right neighbour): a label image (each value one grain), not a photo."""
+    if gray.dtype.kind not in "iu" or gray.dtype.itemsize < 2:
+        return False
+    if np.unique(gray[:: max(1, gray.shape[0] // 256), :: max(1, gray.shape[1] // 256)]).size <= 3:
+        return False
+    return float(np.mean(gray[:, 1:] == gray[:, :-1])) > 0.9
+
+
+def grains_from_labels(labels: np.ndarray, source: str = "", min_area: float = 100, tolerance: float = 0.0,
+                       edge_margin: int = EDGE_MARGIN) -> GrainSet:
+    """Grains of a label image (each nonzero value one grain), each cut from its own bounding
+    box: the cost is that of the grains' pixels, not labels x image. A label in several pieces
+    keeps its largest (the others are listed as skipped)."""
+    lab = np.asarray(labels)
+    if lab.ndim != 2 or lab.size == 0:
+        raise ValueError(f"{source or 'labels'}: label image must be a non-empty 2-D array, got shape {lab.shape}")
+    if lab.dtype.kind not in "iu":
+        raise ValueError(f"{source or 'labels'}: a label image holds integers, got dtype {lab.dtype}")
+    _check_min_area(min_area)
+    edge_margin = _check_edge_margin(edge_margin)
+    h, w = lab.shape
+    ys, xs = np.nonzero(lab)
+    out = GrainSet()
+    if ys.size == 0:
+        return out
+    v = lab[ys, xs]
+    order = np.argsort(v, kind="stable")
+    v, ys, xs = v[order], ys[order], xs[order]
+    starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
+    y0s, y1s = np.minimum.reduceat(ys, starts), np.maximum.reduceat(ys, starts)
+    x0s, x1s = np.minimum.reduceat(xs, starts), np.maximum.reduceat(xs, starts)
+    for i, st in enumerate(starts):
+        val = int(v[st])
+        x0, y0, x1, y1 = int(x0s[i]), int(y0s[i]), int(x1s[i]), int(y1s[i])
+        why = _edge_reason((x0, y0, x1 - x0 + 1, y1 - y0 + 1), (h, w), edge_margin)
+        if why:
+            out.skipped.append((source, val, why))
+            continue
+        # the crop with one pixel of room on every side (the edge check leaves at least that)
+        crop = lab[y0 - 1:y1 + 2, x0 - 1:x1 + 2] == val
+        part = grains_from_mask(crop, source, min_area, tolerance=tolerance, edge_margin=1)
+        for g in part.grains:
+            g.label = val
+            g.outline = g.outline + np.array([x0 - 1, y0 - 1], float)
+            bx, by, bw, bh = g.bbox
+            g.bbox = (bx + x0 - 1, by + y0 - 1, bw, bh)
+        part.grains.sort(key=lambda g: -g.area_px)
+        out.grains.extend(part.grains[:1])
+        out.skipped.extend((s, val, r) for s, _, r in part.skipped)
+        if len(part.grains) > 1:
+            out.skipped.append((source, val, f"label split into {len(part.grains)} pieces; largest kept"))
+    return out
+
+
+def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: bool = False,
+                edge_margin: int = EDGE_MARGIN) -> GrainSet:
     import cv2
 
     img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
@@ -278,32 +383,32 @@ def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: 
         raise ValueError(f"{path}: not a readable image")
     if img.size == 0:
         raise ValueError(f"{path}: image is empty")
+    if kind == "labels" and img.ndim == 3 and img.shape[2] >= 3 and not (
+            np.array_equal(img[:, :, 0], img[:, :, 1]) and np.array_equal(img[:, :, 0], img[:, :, 2])):
+        raise ValueError(f"{path}: a colour image, not a label image (a label image has one integer "
+                         "channel; with a folder of photos and masks, choose the masks with --glob)")
     gray = _to_gray(img, path)
-    vals = np.unique(gray)
     if kind == "auto":
-        if set(vals.tolist()) <= {0, 1, 2} and 2 in vals and 1 in vals:
-            kind = "mask012"
+        if gray.dtype == np.uint8:
+            vals = np.unique(gray)
+            kind = "mask012" if set(vals.tolist()) <= {0, 1, 2} and 2 in vals and 1 in vals else "image"
         else:
-            kind = "image"
+            kind = "labels" if _looks_like_labels(gray) else "image"
     if kind == "mask012":
-        # segmentation masks: 0 background, 1 grain, 2 boundary line between touching grains
-        return grains_from_mask(gray == 1, path, min_area, connectivity=4, tolerance=tolerance, split_merged=split)
+        # segmentation masks: 0 background, 1 grain, 2 boundary line between touching grains,
+        # often inside a frame of 0/2 along the edge: the clearance counts from the frame
+        fg = gray == 1
+        return grains_from_mask(fg, path, min_area, connectivity=4, tolerance=tolerance, split_merged=split,
+                                edge_margin=edge_margin, frame=frame_widths(fg))
     if kind == "labels":
-        out = GrainSet()
-        for v in vals[vals != 0]:
-            part = grains_from_mask(gray == v, path, min_area, tolerance=tolerance)
-            for g in part.grains:
-                g.label = int(v)
-            out.grains.extend(part.grains[:1])
-            out.skipped.extend((s, int(v), r) for s, _, r in part.skipped)
-            if len(part.grains) > 1:
-                out.skipped.append((path, int(v), f"label split into {len(part.grains)} pieces; largest kept"))
-        return out
+        if gray.dtype.kind not in "iu":
+            raise ValueError(f"{path}: a label image holds integers, got {gray.dtype} pixels")
+        return grains_from_labels(gray, path, min_area, tolerance, edge_margin)
     if kind in ("image", "binary"):
         fg = _binarize(gray, path)
         if fg.all() or not fg.any():
             raise ValueError(f"{path}: no foreground/background split (all pixels one class)")
-        return grains_from_mask(fg, path, min_area, tolerance=tolerance, split_merged=split)
+        return grains_from_mask(fg, path, min_area, tolerance=tolerance, split_merged=split, edge_margin=edge_margin)
     raise ValueError(f"unknown kind {kind!r}: use auto, image, binary, mask012 or labels")
 
 
@@ -379,7 +484,8 @@ def _inner_ring_reason(rings) -> str:
 
 
 def read_grains(paths, kind: str = "auto", min_area: float = 100,
-                tolerance: float = 0.0, strict: bool = False, split_merged: bool = False) -> GrainSet:
+                tolerance: float = 0.0, strict: bool = False, split_merged: bool = False,
+                edge_margin: int = EDGE_MARGIN, pattern: str | None = None) -> GrainSet:
     """Read grains from files or folders.
 
     ``paths``: a path or an iterable of paths (images, ``.geojson``/``.json``, folders of
@@ -392,8 +498,13 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
     several; with ``strict`` (or when it is the only input) its error stops the read.
     Likely merged grains (touching grains joined by a narrow neck) are flagged
     (``GrainSet.merged``) or, with ``split_merged``, cut apart (binary and 0/1/2 images).
+    ``edge_margin``: pixels of clearance a grain needs from the image edge, or from the frame
+    of a 0/1/2 mask (default 3); nearer ones are likely cut and are skipped with that reason.
+    ``pattern``: in folders, read only the files whose names match it (``"*_mask.tif"``).
+    Integer images wider than 8 bits that are piecewise constant are read as label images.
     """
     _check_min_area(min_area)
+    _check_edge_margin(edge_margin)
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]
     paths = list(paths)
@@ -403,10 +514,13 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
         p = Path(p)
         if p.is_dir():
             files = sorted(q for q in p.iterdir()
-                           if q.suffix.lower() in IMAGE_SUFFIXES | {".geojson", ".json"})
+                           if q.suffix.lower() in IMAGE_SUFFIXES | {".geojson", ".json"}
+                           and (pattern is None or fnmatch.fnmatch(q.name, pattern)))
             if not files:
-                raise ValueError(f"{p}: folder has no image or GeoJSON files")
-            out.extend(read_grains(files, kind, min_area, tolerance, strict=strict, split_merged=split_merged))
+                what = f" matching {pattern!r}" if pattern else ""
+                raise ValueError(f"{p}: folder has no image or GeoJSON files{what}")
+            out.extend(read_grains(files, kind, min_area, tolerance, strict=strict, split_merged=split_merged,
+                                   edge_margin=edge_margin))
         elif not p.exists():
             raise FileNotFoundError(f"{p}: no such file or folder")
         else:
@@ -414,7 +528,7 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
                 if p.suffix.lower() in (".geojson", ".json"):
                     out.extend(_read_geojson(str(p), min_area))
                 else:
-                    out.extend(_read_image(str(p), kind, min_area, tolerance, split_merged))
+                    out.extend(_read_image(str(p), kind, min_area, tolerance, split_merged, edge_margin))
             except ValueError as e:
                 if not lenient:
                     raise

@@ -32,7 +32,7 @@ import numpy as np
 from . import _core
 from ._io import atomic_h5, atomic_output, isatty
 from .clump import DEFAULT_AR, clump_params
-from .image import read_grains
+from .image import EDGE_MARGIN, read_grains
 from .shape import params as _rparams, params_dict as _rparams_dict
 from .synthetic import GrainSpec, random_specs
 
@@ -261,11 +261,12 @@ def _load_part(path):
                          "and rerun: the build makes it again") from None
 
 
-def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None, kind="auto"):
+def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None, kind="auto",
+                edge_margin=EDGE_MARGIN, pattern=None):
     """Deterministic work list: real grains (duplicates dropped) then synthetic recipes."""
     items, rejected, seen = [], [], {}
     if sources:
-        gs = read_grains(sources, kind=kind, min_area=min_area)
+        gs = read_grains(sources, kind=kind, min_area=min_area, edge_margin=edge_margin, pattern=pattern)
         rejected.extend((s, int(lab), why) for s, lab, why in gs.skipped)
         for g in gs.grains:
             h = hashlib.sha1(np.round(g.outline - g.outline.min(0), 6).tobytes()).hexdigest()
@@ -289,7 +290,8 @@ class ClumpLibrary:
     def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
               diameter_px: int = 112, roundness=None, targeted: int = 0, kind: str = "auto",
-              shape_check: bool = False, _stop_after: int | None = None):
+              shape_check: bool = False, edge_margin: int = EDGE_MARGIN, pattern: str | None = None,
+              _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
 
@@ -304,7 +306,9 @@ class ClumpLibrary:
 
         ``min_area``: real grains smaller than this many pixels (default 2000, d ~ 50 px) are
         not filed: below that the roundness of a raster grain is unreliable (bench/RESULTS.md,
-        accuracy against size). ``kind``: how images are read (see ``read_grains``). Every grain
+        accuracy against size). ``kind``, ``edge_margin`` (clearance from the image edge or a
+        mask's frame; nearer grains are cut) and ``pattern`` (file names in folders): how images
+        are read (see ``read_grains``). Every grain
         left out is listed with its reason in the library (``rejected()``). ``shape_check``: run
         ``make_clump``'s shape guard on every grain (its retries, and the clump's own R and S
         measured) and leave out the clumps that still miss their grain's R or S by more than its
@@ -325,12 +329,15 @@ class ClumpLibrary:
         if shape_check:     # recorded only when on, so earlier builds' settings stamps still match
             cp_d["shape_check"] = True
         items, pre_rej = _items_from(list(sources) if not isinstance(sources, (str, os.PathLike)) else [sources],
-                                     synthetic, seed, min_area, diameter_px, kind=kind)
+                                     synthetic, seed, min_area, diameter_px, kind=kind,
+                                     edge_margin=edge_margin, pattern=pattern)
         if not items:
             raise ValueError("nothing to build: no readable grain in the sources and synthetic = 0")
         gen = {"roundness": rp_d, "clump": cp_d, "sources": [os.fspath(s) for s in (sources if not isinstance(sources, (str, os.PathLike)) else [sources])],
                "synthetic": int(synthetic), "seed": int(seed), "min_area": min_area, "diameter_px": diameter_px,
                "chunk": int(chunk), "targeted": int(targeted)}
+        if sources:         # recorded where it applies, so synthetic-only stamps still match
+            gen["edge_margin"], gen["pattern"] = int(edge_margin), pattern
         parts = path + ".parts"
         lock = _BuildLock(path)          # a second build of the same path stops here, named
         try:

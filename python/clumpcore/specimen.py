@@ -245,7 +245,7 @@ class GrainSoil:
 
 def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gaussian",
                 kind: str = "auto", min_area: float = 100.0, threads: int = 0,
-                progress: bool | None = None) -> GrainSoil:
+                progress: bool | None = None, edge_margin: int = 3, pattern: str | None = None) -> GrainSoil:
     """Measure the grains in ``paths`` (images, GeoJSON, folders) and turn them into a soil.
 
     Sizes: d = 2 sqrt(A/pi) in mm (``pixel_size_mm`` per pixel). A 2-D specimen's "volume" is
@@ -265,7 +265,7 @@ def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gau
         raise ValueError(f"psd must be 'fit' or 'measured', got {psd!r}")
     if shape not in ("gaussian", "empirical"):
         raise ValueError(f"shape must be 'gaussian' or 'empirical', got {shape!r}")
-    gs = read_grains(paths, kind=kind, min_area=min_area)
+    gs = read_grains(paths, kind=kind, min_area=min_area, edge_margin=edge_margin, pattern=pattern)
     if not gs.grains:
         raise ValueError("no measurable grain in the input" + (
             f" ({len(gs.skipped)} skipped; first: {gs.skipped[0][2]})" if gs.skipped else ""))

@@ -1,0 +1,135 @@
+"""Reading the images users have: framed segmentation masks, label images, folders of photos
+and masks (the issue on real segmented images)."""
+import cv2
+import numpy as np
+import pytest
+
+import clumpcore as cc
+from clumpcore.image import frame_widths, grains_from_labels
+
+
+def disc(shape, cx, cy, r):
+    yy, xx = np.mgrid[:shape[0], :shape[1]]
+    return (xx - cx) ** 2 + (yy - cy) ** 2 <= r * r
+
+
+def framed_mask(frame=2):
+    """A 0/1/2 mask of 200 x 300 px with a frame of 2 (the boundary class) ``frame`` px wide:
+    one disc cut by the frame, one 1 px clear of it, one well inside, one 3 px clear."""
+    h, w = 200, 300
+    m = np.zeros((h, w), np.uint8)
+    cut = disc((h, w), 60, frame + 10, 25)            # reaches past the frame: cut by it
+    near = disc((h, w), 150, frame + 1 + 20, 20)      # top pixel row at frame + 1
+    inside = disc((h, w), 150, 110, 30)
+    clear3 = disc((h, w), 250, frame + 3 + 20, 20)    # exactly 3 px of clearance
+    for g in (cut, near, inside, clear3):
+        m[g] = 1
+    m[:frame], m[-frame:], m[:, :frame], m[:, -frame:] = 2, 2, 2, 2
+    return m
+
+
+def test_frame_of_a_segmentation_mask_is_found():
+    m = framed_mask(2)
+    # the top: grains against the frame; the other sides: more than 4 px of background (a
+    # margin, where no grain can be cut)
+    assert frame_widths(m == 1) == (2, 0, 0, 0)
+    m[-3:-2, 100:140] = 1                                  # a grain pixel 2 px in from the bottom
+    assert frame_widths(m == 1)[1] == 2
+    # a band of background wider than 4 px is a margin, not a frame
+    pad = np.pad(m[2:-2, 2:-2] == 1, 10)
+    assert frame_widths(pad) == (0, 0, 0, 0)
+
+
+def test_grains_cut_by_the_frame_are_refused_with_the_reason(tmp_path):
+    p = tmp_path / "framed.png"
+    assert cv2.imwrite(str(p), framed_mask(2))
+    gs = cc.read_grains(p)                               # auto: a 0/1/2 mask
+    centres = sorted((round(float(g.outline[:, 0].mean())), round(float(g.outline[:, 1].mean()))) for g in gs)
+    assert [c[0] for c in centres] == [150, 250]         # the inside one and the 3 px one
+    reasons = [r for _, _, r in gs.skipped]
+    assert sum("frame" in r for r in reasons) == 2
+    assert any(r.startswith("0 px from the mask's frame") for r in reasons)
+    assert any(r.startswith("1 px from the mask's frame") for r in reasons)
+    # a smaller margin keeps the grain 1 px clear; the one cut by the frame stays refused
+    assert len(cc.read_grains(p, edge_margin=1)) == 3
+    with pytest.raises(ValueError, match="edge_margin"):
+        cc.read_grains(p, edge_margin=0)
+
+
+def test_plain_binary_images_count_clearance_from_the_image_edge(tmp_path):
+    img = np.zeros((120, 200), np.uint8)
+    img[disc(img.shape, 40, 60, 30)] = 255                # 10 px clear
+    img[disc(img.shape, 150, 2 + 25, 25)] = 255          # 2 px from the top edge
+    gs = cc.read_grains(cv2.imwrite(str(tmp_path / "b.png"), img) and tmp_path / "b.png")
+    assert len(gs) == 1
+    assert any("2 px from the image edge" in r for _, _, r in gs.skipped)
+    assert len(cc.read_grains(tmp_path / "b.png", edge_margin=2)) == 2
+
+
+def label_image(n_side=8, r=14, seed=0):
+    """uint16 labels: touching discs on a jittered lattice, ids shuffled, a 20 px margin."""
+    rng = np.random.default_rng(seed)
+    pitch = 2 * r
+    h = w = n_side * pitch + 40
+    lab = np.zeros((h, w), np.uint16)
+    ids = rng.permutation(np.arange(1, n_side * n_side + 1)) + 1000
+    k = 0
+    for i in range(n_side):
+        for j in range(n_side):
+            cx, cy = 20 + r + j * pitch, 20 + r + i * pitch
+            lab[disc(lab.shape, cx, cy, r + 1.5) & (lab == 0)] = ids[k]
+            k += 1
+    return lab
+
+
+def test_label_images_read_per_label_as_the_slow_reference_does(tmp_path):
+    lab = label_image()
+    fast = grains_from_labels(lab, "lab", min_area=10)
+    assert len(fast) == 64
+    # the reference: each label's own mask over the whole image
+    for g in fast.grains[:10]:
+        ref = cc.grains_from_mask(lab == g.label, "lab", min_area=10).grains
+        assert len(ref) == 1
+        assert ref[0].area_px == g.area_px and ref[0].bbox == g.bbox
+        assert np.array_equal(ref[0].outline, g.outline)
+    # a 16-bit label image is recognised as one (touching grains stay apart), not binarised
+    p = tmp_path / "labels.png"
+    assert cv2.imwrite(str(p), lab)
+    auto = cc.read_grains(p, min_area=10)
+    assert len(auto) == 64 and sorted(g.label for g in auto) == sorted(g.label for g in fast)
+
+
+def test_a_label_in_two_pieces_keeps_the_largest_and_says_so():
+    lab = np.zeros((80, 120), np.int32)
+    lab[disc(lab.shape, 30, 40, 15)] = 7
+    lab[disc(lab.shape, 90, 40, 8)] = 7
+    gs = grains_from_labels(lab, "two", min_area=10)
+    assert len(gs) == 1 and gs[0].area_px == int(disc(lab.shape, 30, 40, 15).sum())
+    assert any("split into 2 pieces" in r for _, _, r in gs.skipped)
+
+
+def test_colour_photos_are_refused_as_label_images_and_globs_pick_the_masks(tmp_path):
+    rng = np.random.default_rng(0)
+    photo = rng.integers(0, 255, (60, 80, 3)).astype(np.uint8)
+    assert cv2.imwrite(str(tmp_path / "grain_photo.png"), photo)
+    with pytest.raises(ValueError, match="colour image, not a label image"):
+        cc.read_grains(tmp_path / "grain_photo.png", kind="labels")
+    assert cv2.imwrite(str(tmp_path / "grain_mask.png"), label_image(4))
+    gs = cc.read_grains(tmp_path, kind="labels", pattern="*_mask.png", min_area=10)
+    assert len(gs) == 16 and {g.source.rsplit("/", 1)[-1] for g in gs} == {"grain_mask.png"}
+    with pytest.raises(ValueError, match="matching"):
+        cc.read_grains(tmp_path, pattern="*.tif")
+
+
+@pytest.mark.parametrize("name, kept, refused", [("barton_creek_mask.png", 169, 48),
+                                                  ("torrey_pines_beach_mask.png", 127, 25)])
+def test_real_masks_lose_their_cut_grains(grains_dir, name, kept, refused):
+    # of the grains of >= 2000 px, those against the 1-2 px frame of these masks are cut
+    # (their flat side is the frame): kept + refused = the count without the rule
+    path = grains_dir / name
+    gs = cc.read_grains(path, min_area=2000)
+    old = cc.grains_from_mask(cv2.imread(str(path), cv2.IMREAD_UNCHANGED) == 1, str(path), 2000,
+                              connectivity=4, edge_margin=1)
+    assert len(gs) == kept
+    assert len(old) - len(gs) == refused
+    assert all(max(g.bbox[0], g.bbox[1]) >= 0 for g in gs)
