@@ -54,3 +54,27 @@ def test_any_roundness_parameter_from_the_command_line(tmp_path, capsys):
         assert cli.main(["measure", str(tmp_path / "g.png")] + bad) == 2
         err = capsys.readouterr().err
         assert "error" in err and "Traceback" not in err
+
+
+def test_measure_in_mm_and_clump_one_label(tmp_path, capsys):
+    img = np.zeros((120, 260), np.uint8)
+    yy, xx = np.mgrid[:120, :260]
+    img[(xx - 60) ** 2 + (yy - 60) ** 2 <= 40 ** 2] = 255
+    img[(xx - 190) ** 2 + (yy - 60) ** 2 <= 30 ** 2] = 255
+    cv2.imwrite(str(tmp_path / "two.png"), img)
+    assert cli.main(["measure", str(tmp_path / "two.png"), "--csv", str(tmp_path / "o.csv"),
+                     "--pixel-size-mm", "0.05"]) == 0
+    with open(tmp_path / "o.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2
+    for r in rows:
+        assert abs(float(r["d_mm"]) - 0.05 * float(r["d"])) < 1e-5 * float(r["d_mm"])   # CSV: 6 digits
+    assert sorted(round(float(r["d_mm"]), 1) for r in rows) == [3.0, 4.0]   # d = 60 and 80 px
+    capsys.readouterr()
+    small = [int(r["label"]) for r in rows if float(r["d"]) < 70][0]
+    assert cli.main(["clump", str(tmp_path / "two.png"), "--label", str(small)]) == 0
+    out = [line for line in capsys.readouterr().out.splitlines() if line.strip()]
+    assert len(out) == 1
+    assert cli.main(["clump", str(tmp_path / "two.png"), "--label", "99"]) == 2
+    assert "no grain labelled 99" in capsys.readouterr().err
+    assert cli.main(["measure", str(tmp_path / "two.png"), "--pixel-size-mm", "-1"]) == 2

@@ -133,3 +133,27 @@ def test_real_masks_lose_their_cut_grains(grains_dir, name, kept, refused):
     assert len(gs) == kept
     assert len(old) - len(gs) == refused
     assert all(max(g.bbox[0], g.bbox[1]) >= 0 for g in gs)
+
+
+def test_single_grain_image_arrays_are_accepted(tmp_path):
+    img = np.zeros((90, 120), np.uint8)
+    img[disc(img.shape, 60, 45, 30)] = 255
+    ref = cc.measure(cc.read_grains(cv2.imwrite(str(tmp_path / "g.png"), img) and tmp_path / "g.png")[0])
+    for arr in (img, img > 0, (img > 0).astype(float), 255 - img):
+        m = cc.measure(arr)
+        assert m.d == pytest.approx(ref.d, rel=1e-9) and m.R == pytest.approx(ref.R, abs=1e-9)
+    assert len(cc.read_grains(img)) == 1
+    assert cc.make_clump(img, measure_self=False).n_c > 0
+    with pytest.raises(ValueError, match="expected one grain, found 0 .touches the image border"):
+        cc.measure(img[:, :60])          # half the disc, cut by the array's edge
+
+
+def test_lengths_in_mm_with_a_pixel_size():
+    img = np.zeros((90, 120), np.uint8)
+    img[disc(img.shape, 60, 45, 30)] = 1
+    m = cc.measure(img)
+    row = m.row(pixel_size_mm=0.02)
+    assert row["d_mm"] == pytest.approx(m.d * 0.02) and row["r_ins_mm"] == pytest.approx(m.r_ins * 0.02)
+    assert row["area_mm2"] == pytest.approx(m.area * 0.0004)
+    with pytest.raises(ValueError, match="pixel size"):
+        m.row(pixel_size_mm=0)

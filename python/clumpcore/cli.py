@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import sys
 
@@ -117,6 +118,8 @@ def cmd_measure(a) -> int:
     from .plots import plot_distribution, plot_measurement
     from .shape import measure_many
 
+    if a.pixel_size_mm is not None and not (math.isfinite(a.pixel_size_mm) and a.pixel_size_mm > 0):
+        raise ValueError(f"--pixel-size-mm must be > 0, got {a.pixel_size_mm}")
     if a.csv:
         check_output_file(a.csv, "--csv")
     if a.plot:
@@ -128,7 +131,7 @@ def cmd_measure(a) -> int:
     good = [m for m in ms if m is not None]
     if not good:
         raise ValueError(f"none of the {len(gs.grains)} grains could be measured (see the failed lines above)")
-    rows = [m.row() for m in good]
+    rows = [m.row(a.pixel_size_mm) for m in good]
     if a.csv:
         _write_csv_atomic(a.csv, rows)
     if a.plot:
@@ -150,6 +153,10 @@ def cmd_measure(a) -> int:
                "R_std": float(defined.std()) if len(defined) else None,
                "R_undefined": int(np.isnan(R).sum()),
                "S_mean": float(S.mean()), "S_std": float(S.std())}
+    if a.pixel_size_mm is not None:
+        d = np.array([r["d_mm"] for r in rows])
+        summary.update(pixel_size_mm=a.pixel_size_mm, d_mm_median=float(np.median(d)),
+                       d_mm_range=[float(d.min()), float(d.max())])
     print(json.dumps(summary, allow_nan=False))
     return 0
 
@@ -261,6 +268,12 @@ def cmd_clump(a) -> int:
 
     rp = params(**_param_overrides(a))   # (--max-dev here is the clump's, not the roundness one)
     gs = _read_inputs(a, "clump")
+    if a.label is not None:
+        gs.grains = [g for g in gs.grains if g.label == a.label]
+        if not gs.grains:
+            why = [r for _, lab, r in gs.skipped if lab == a.label]
+            raise ValueError(f"no grain labelled {a.label} in the input" + (f": it was skipped ({why[0]})" if why else
+                             " (labels are the component numbers of `clumpcore measure`, or a label image's values)"))
     failed = []
     for i, g in enumerate(gs.grains):
         try:
@@ -526,6 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--csv", help="write the table here (atomically)")
     m.add_argument("--plot", metavar="DIR", help="write one picture per grain into DIR")
     m.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    m.add_argument("--pixel-size-mm", dest="pixel_size_mm", type=float,
+                   help="mm per pixel: adds d_mm, r_ins_mm, corner_r_mm ... to the CSV and summary")
     m.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
         help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
     m.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
@@ -543,6 +558,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also stop at this Hausdorff deviation (units of d); 0: off")
     c.add_argument("--plot", help="picture path (one grain) or prefix (several)")
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
+    c.add_argument("--label", type=int, help="clump only the grain with this label (a component of a mask, a label value)")
     c.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
         help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
     c.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")

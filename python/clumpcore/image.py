@@ -387,6 +387,13 @@ def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: 
             np.array_equal(img[:, :, 0], img[:, :, 1]) and np.array_equal(img[:, :, 0], img[:, :, 2])):
         raise ValueError(f"{path}: a colour image, not a label image (a label image has one integer "
                          "channel; with a folder of photos and masks, choose the masks with --glob)")
+    return _grains_of_image(img, path, kind, min_area, tolerance, split, edge_margin)
+
+
+def _grains_of_image(img: np.ndarray, path: str, kind: str, min_area: float, tolerance: float,
+                     split: bool = False, edge_margin: int = EDGE_MARGIN) -> GrainSet:
+    if img.dtype == bool:
+        img = img.astype(np.uint8)
     gray = _to_gray(img, path)
     if kind == "auto":
         if gray.dtype == np.uint8:
@@ -489,7 +496,7 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
     """Read grains from files or folders.
 
     ``paths``: a path or an iterable of paths (images, ``.geojson``/``.json``, folders of
-    these, read in sorted order). ``kind`` for images: ``auto`` (0/1/2 segmentation masks are
+    these, read in sorted order), or an image array (2-D, or 3-D colour) read the same way. ``kind`` for images: ``auto`` (0/1/2 segmentation masks are
     recognised, anything else is a single- or multi-grain image of either polarity, binary or
     thresholded with Otsu), ``image``, ``mask012`` or ``labels`` (each nonzero value is one
     grain). Grains under ``min_area`` pixels, touching the border or with holes are skipped
@@ -505,6 +512,10 @@ def read_grains(paths, kind: str = "auto", min_area: float = 100,
     """
     _check_min_area(min_area)
     _check_edge_margin(edge_margin)
+    if isinstance(paths, np.ndarray):
+        if paths.ndim not in (2, 3) or paths.size == 0:
+            raise ValueError(f"image array must be 2-D (or 3-D colour), got shape {paths.shape}")
+        return _grains_of_image(paths, "array", kind, min_area, tolerance, split_merged, edge_margin)
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]
     paths = list(paths)

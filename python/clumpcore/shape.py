@@ -101,8 +101,10 @@ class Measurement:
     def SL(self) -> int:
         return int(round(100 * self.S))
 
-    def row(self) -> dict:
-        """Flat dict for tables (CSV)."""
+    def row(self, pixel_size_mm: float | None = None) -> dict:
+        """Flat dict for tables (CSV). With ``pixel_size_mm`` (mm per pixel) the lengths also in
+        mm: d_mm, r_ins_mm, length_mm, width_mm, perimeter_mm, area_mm2 and the corner radii's
+        weighted mean corner_r_mm (the numerator of R)."""
         out = {"source": self.source, "label": self.label}
         for f in fields(self):
             v = getattr(self, f.name)
@@ -110,6 +112,15 @@ class Measurement:
                 out[f.name] = v
         out.update(RL=self.RL, SL=self.SL, n_corners=self.n_corners,
                    cx=self.centroid[0], cy=self.centroid[1])
+        if pixel_size_mm is not None:
+            if not (isinstance(pixel_size_mm, (int, float)) and math.isfinite(pixel_size_mm) and pixel_size_mm > 0):
+                raise ValueError(f"pixel size must be > 0 mm, got {pixel_size_mm}")
+            k = float(pixel_size_mm)
+            w = np.asarray(self.corner_weights, float)
+            r = np.asarray(self.corners, float).reshape(-1, 3)[:, 2]
+            out.update(d_mm=self.d * k, r_ins_mm=self.r_ins * k, length_mm=self.length * k,
+                       width_mm=self.width * k, perimeter_mm=self.perimeter * k, area_mm2=self.area * k * k,
+                       corner_r_mm=float((w * r).sum() / w.sum()) * k if w.sum() > 0 else float("nan"))
         return out
 
 
@@ -125,12 +136,32 @@ def _from_dict(d: dict, source: str = "", label: int = 0) -> Measurement:
 
 
 def _outline_of(g) -> tuple:
+    """(outline, source, label) of a Grain, an (n, 2) outline, or a single-grain image array."""
     if isinstance(g, Grain):
         return g.outline, g.source, g.label
+    a = np.asarray(g)
+    if a.ndim == 2 and a.shape[1] != 2 and min(a.shape) >= 3 and a.dtype.kind in "biuf":
+        return grain_of_image(a).outline, "", 0
     a = np.asarray(g, dtype=float)
     if a.ndim != 2 or a.shape[1] != 2:
-        raise ValueError(f"outline must be an (n, 2) array of x, y; got shape {a.shape}")
+        raise ValueError(f"outline must be an (n, 2) array of x, y or a 2-D single-grain image; "
+                         f"got shape {a.shape}")
     return a, "", 0
+
+
+def grain_of_image(img) -> Grain:
+    """The one grain of a single-grain image array: a boolean mask, or a two-valued or grey image
+    of either polarity (the grain is the class that covers less of the border; Otsu for grey). It must not touch the array's
+    border (pad a tight crop: ``np.pad(mask, 2)``); no grain or several is an error."""
+    from .image import _binarize, grains_from_mask
+
+    a = np.asarray(img)
+    fg = a if a.dtype == bool else _binarize(a, "image")   # the class that covers less of the border
+    gs = grains_from_mask(fg, "image", min_area=0, edge_margin=1)
+    if len(gs) != 1:
+        why = "; ".join(r for _, _, r in gs.skipped[:3])
+        raise ValueError(f"image: expected one grain, found {len(gs)}" + (f" ({why})" if why else ""))
+    return gs[0]
 
 
 def measure(grain, p: RoundnessParams | None = None, **kw) -> Measurement:
