@@ -239,6 +239,12 @@ void export_dem(pyb::module_& m) {
         for (size_t i = 0; i < w.walls_.size(); ++i) r(i, 0) = w.walls_[i].force.x(), r(i, 1) = w.walls_[i].force.y();
         return a;
       })
+      .def("wall_velocities", [](const World& w) {
+        Array a({static_cast<pyb::ssize_t>(w.walls_.size()), pyb::ssize_t(2)});
+        auto r = a.mutable_unchecked<2>();
+        for (size_t i = 0; i < w.walls_.size(); ++i) r(i, 0) = w.walls_[i].velocity.x(), r(i, 1) = w.walls_[i].velocity.y();
+        return a;
+      })
       .def("wall_contacts", [](const World& w) {
         std::vector<std::pair<int, double>> out;
         for (const auto& x : w.walls_) out.emplace_back(x.contacts, x.stiffness);

@@ -499,7 +499,7 @@ def cmd_shear(a) -> int:
         kw = dict(preset=a.preset, state=a.state, scale=a.scale, sigma_kpa=a.sigma_kpa, inertial=a.inertial,
                   seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads)
         for name in ("d_cut_mm", "safety", "wall_safety", "friction_shear", "friction_wall",
-                     "friction_side", "friction_consolidate", "samples"):
+                     "friction_side", "friction_consolidate", "samples", "vtk_every"):
             if getattr(a, name) is not None:
                 kw[name] = getattr(a, name)
         cfg = ShearConfig(**kw)
@@ -658,6 +658,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="friction of the four side walls while shearing (default: --friction-wall)")
     sh.add_argument("--friction-consolidate", dest="friction_consolidate", type=float)
     sh.add_argument("--samples", type=int, help="recorder samples over the shear")
+    sh.add_argument("--vtk-every", dest="vtk_every", type=int,
+                    help="write VTK snapshots (DIR/vtk/shear.pvd, for ParaView) every so many steps")
     sh.add_argument("--threads", type=int, default=0, help="0: all cores")
     sh.add_argument("--out", required=True)
     sh.add_argument("--resume", action="store_true", help="continue the test in --out from its newest checkpoint")

@@ -165,16 +165,32 @@ class World(_core.World):
             from tqdm.auto import tqdm
             bar = tqdm(total=n, desc=desc, unit="step", unit_scale=True)
         done = 0
+        vtk = getattr(self, "vtk", None)
         try:
             while done < n:
                 k = min(chunk, n - done)
+                if vtk is not None:    # stop at each snapshot step
+                    k = min(k, max(1, vtk.next_due(self.steps_done + 1) - self.steps_done))
                 self.step(k)
                 done += k
+                if vtk is not None and self.steps_done % vtk.every == 0:
+                    vtk.maybe(self)
                 if bar is not None:
                     bar.update(k)
         finally:
             if bar is not None:
                 bar.close()
+
+    def record_vtk(self, folder, every: int, prefix: str = "dem"):
+        """Write VTK snapshots (``.vtu`` + a ``.pvd`` collection with the physical time, for
+        ParaView) into ``folder`` every ``every`` steps of :meth:`run`; the state as it is now
+        first. Returns the :class:`clumpcore.export.VTKRecorder` (``world.vtk``; None: off)."""
+        from .export import VTKRecorder
+
+        self.vtk = VTKRecorder(folder, every, prefix)
+        self.vtk.write(self)
+        self.vtk.last = int(self.steps_done) // self.vtk.every
+        return self.vtk
 
     def settle(self, ratio: float = 1e-4, max_steps: int = 10_000_000, chunk: int = 5000) -> int:
         """Step until the unbalanced-force ratio is below ``ratio``; returns the steps taken.

@@ -68,6 +68,7 @@ class ShearConfig:
     samples: int = 500                   # recorder samples over the shear
     window_fraction: float = 0.01        # smoothing window for the peak: this x the box length
     checkpoints: int = 10                # checkpoints during the shear
+    vtk_every: int = 0                   # VTK snapshots (DIR/vtk, ParaView) every so many steps (0: none)
     cap_vmax: float = 0.25               # servo speed limit (m/s)
     cap_alpha: float = 0.5               # servo relaxation factor (0, 1]
     cap_ki: float = 0.01                 # servo integral action (follows dilation without lag)
@@ -109,6 +110,8 @@ class ShearConfig:
             raise ValueError(f"friction_side must be >= 0, got {self.friction_side}")
         if self.friction_consolidate is not None and not self.friction_consolidate >= 0:
             raise ValueError(f"friction_consolidate must be >= 0, got {self.friction_consolidate}")
+        if not (isinstance(self.vtk_every, int) and self.vtk_every >= 0):
+            raise ValueError(f"vtk_every must be an integer >= 0 steps (0: no snapshots), got {self.vtk_every!r}")
         for name in ("eq_window", "check_steps", "samples", "checkpoints", "max_prep_steps"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
@@ -406,11 +409,31 @@ class DirectShear:
         return self.result
 
     # ---- helpers --------------------------------------------------------------------------------
+    def _vtk(self):
+        """The VTK recorder of this test (DIR/vtk), or None."""
+        if not self.cfg.vtk_every or self.out is None:
+            return None
+        if getattr(self, "_vtk_rec", None) is None:
+            from ..export import VTKRecorder
+
+            self._vtk_rec = VTKRecorder(os.path.join(self.out, "vtk"), self.cfg.vtk_every, prefix="shear")
+        return self._vtk_rec
+
+    def _step(self, k: int) -> None:
+        """k steps, and a VTK snapshot where one is due (at the first chunk end past it)."""
+        self.world.step(k)
+        rec = self._vtk()
+        if rec is not None:
+            rec.maybe(self.world)
+
     def _run_chunks(self, n: int, bar, chunk: int = 20000) -> None:
         done = 0
+        rec = self._vtk()
         while done < n:
             k = min(chunk, n - done)
-            self.world.step(k)
+            if rec is not None:    # end a chunk on each snapshot step
+                k = min(k, max(1, rec.next_due(self.world.steps_done + 1) - self.world.steps_done))
+            self._step(k)
             done += k
             if bar is not None:
                 bar.update(k)
@@ -426,7 +449,7 @@ class DirectShear:
             bar = tqdm(total=None, desc=desc, unit="step", unit_scale=True)
         try:
             while True:
-                w.step(chunk)
+                self._step(chunk)
                 taken += chunk
                 if bar is not None:
                     bar.update(chunk)
