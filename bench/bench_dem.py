@@ -95,67 +95,20 @@ def time_steps(w: dem.World, steps: int, reps: int = 1) -> dict:
 
 # ---- LAMMPS peer ----------------------------------------------------------------------------
 
-def num(x) -> str:
-    """A number as LAMMPS reads it (full precision, no numpy repr)."""
-    return repr(float(x))
-
-
 def lammps_run(w: dem.World, steps: int, friction: float = 0.3) -> dict:
-    """The same bodies in LAMMPS, one process, one thread; returns its loop time."""
+    """The same bodies in LAMMPS (the scene as `clumpcore.export.to_lammps` writes it: exact
+    masses and inertias through fix rigid/small's infile), one process, one thread; returns its
+    loop time. ``friction`` is the scene's own (kept in the signature for the callers)."""
+    from clumpcore.export import to_lammps
+
     lmp = shutil.which("lmp") or shutil.which("lmp_serial")
     if lmp is None:
         return {"skipped": "LAMMPS not installed (apt-get install lammps)"}
-    w.step(0)
-    pts, rad, body = w.pebble_positions, w.pebble_radii, w.pebble_body
-    walls = w.wall_points()
-    width, height = walls[:, [0, 2]].max(), walls[:, [1, 3]].max()
-    t = w.params.thickness
-    mp, mw = w.material("particle"), w.material("wall")
-    # LAMMPS's hooke dashpots are m_eff·gamma·v with one gamma: take it for the median body
-    m = float(np.median(w.masses))
-    kn, knw = mp.modulus * t, 2 * mw.modulus * t
-    kt, ktw = kn / mp.kappa, knw / mw.kappa
-    gn, gt = 2 * mp.beta_n * np.sqrt(kn / (m / 2)), 2 * mp.beta_s * np.sqrt(kt / (m / 2))
-    gnw, gtw = 2 * mw.beta_n * np.sqrt(knw / m), 2 * mw.beta_s * np.sqrt(ktw / m)
-    reach = float(np.max(np.hypot(*(pts - w.positions[body, :2]).T) + rad))  # farthest pebble rim
-    skin = w.params.skin if w.params.skin > 0 else 0.15 * float(np.median(rad))
-    pad = 2 * reach  # the box reaches past the walls, so no atom sits on its edge
     with tempfile.TemporaryDirectory() as d:
-        lines = ["clumpcore packing", "", f"{len(rad)} atoms", "1 atom types", "0 bonds",
-                 "1 bond types", "", f"{num(-pad)} {num(width + pad)} xlo xhi",
-                 f"{num(-pad)} {num(height + pad)} ylo yhi",
-                 f"{num(-t / 2)} {num(t / 2)} zlo zhi", "", "Atoms # hybrid", ""]
-        # masses are set below with density/disc (per area: rho·t, as ours)
-        lines += [f"{i + 1} 1 {num(pts[i, 0])} {num(pts[i, 1])} 0 {num(2 * rad[i])} {num(w.density * t)} {body[i] + 1}"
-                  for i in range(len(rad))]
-        Path(d, "clumps.data").write_text("\n".join(lines) + "\n")
-        deck = f"""units si
-dimension 2
-atom_style hybrid sphere bond
-boundary f f p
-atom_modify map array
-comm_modify vel yes cutoff {num(2.5 * reach)}
-newton off
-read_data clumps.data
-set group all density/disc {num(w.density * t)}
-neighbor {num(skin)} bin
-neigh_modify delay 0 every 1 check yes exclude molecule/intra all
-pair_style gran/hooke/history {num(kn)} {num(kt)} {num(gn)} {num(gt)} {num(mp.friction)} 1
-pair_coeff * *
-fix sides all wall/gran hooke/history {num(knw)} {num(ktw)} {num(gnw)} {num(gtw)} {num(mw.friction)} 1 xplane 0 {num(width)}
-fix floor all wall/gran hooke/history {num(knw)} {num(ktw)} {num(gnw)} {num(gtw)} {num(mw.friction)} 1 yplane 0 {num(height)}
-fix grav all gravity {num(np.hypot(*w.params.gravity))} vector 0 -1 0
-fix bodies all rigid/small molecule
-fix 2d all enforce2d
-timestep {num(w.dt)}
-thermo_style custom step cpu
-thermo {steps}
-run {steps}
-"""
-        Path(d, "in.clumps").write_text(deck)
+        to_lammps(w, d, steps=steps, thermo=steps)
         env = dict(os.environ, OMP_NUM_THREADS="1")
         t0 = time.perf_counter()
-        r = subprocess.run([lmp, "-in", "in.clumps", "-log", "none"], cwd=d, capture_output=True,
+        r = subprocess.run([lmp, "-in", "in.clumpcore", "-log", "none"], cwd=d, capture_output=True,
                            text=True, env=env)
         wall = time.perf_counter() - t0
     if r.returncode != 0:
@@ -163,8 +116,8 @@ run {steps}
     loop = float(re.search(r"Loop time of ([0-9.eE+-]+)", r.stdout).group(1))
     neigh = re.search(r"Neighbor list builds = (\d+)", r.stdout)
     version = r.stdout.splitlines()[0].strip()
-    return {"version": version, "pebbles": len(rad), "steps": steps, "seconds": loop,
-            "process_seconds": wall, "pebble_steps_per_s": len(rad) * steps / loop,
+    return {"version": version, "pebbles": w.n_pebbles, "steps": steps, "seconds": loop,
+            "process_seconds": wall, "pebble_steps_per_s": w.n_pebbles * steps / loop,
             "neighbour_builds": int(neigh.group(1)) if neigh else None}
 
 

@@ -131,6 +131,8 @@ def analyse(rows: list) -> dict:
         r["d_phi_p"] = r["phi_p"] - base["phi_p"]
         r["d_psi_p"] = r["psi_p"] - base["psi_p"]
         r["cost_ratio"] = r["total_s"] / base["total_s"]
+        # a single-seed difference below twice the seed-to-seed sd is not resolved
+        r["resolved"] = bool(np.isfinite(noise) and abs(r["d_phi_p"]) > 2 * noise)
     choice = {}
     for tol in (1.0, 3.0):
         pick = {}
@@ -156,8 +158,10 @@ def combine(a, analysis: dict) -> list:
             continue
         for seed in a.combine_seeds:
             cfg = ShearConfig(**(base | over | {"seed": seed}))
-            r = one(f"{a.preset}_s{a.scale:g}_combined_{name.replace(' ', '_')}_seed{seed}", cfg, a.work,
-                    a.library, a.progress)
+            test = f"{a.preset}_s{a.scale:g}_combined_{name.replace(' ', '_')}_seed{seed}"
+            if a.report_only and not (a.work / test / "results.json").exists():
+                continue
+            r = one(test, cfg, a.work, a.library, a.progress)
             r |= {"knob": "combined", "label": name, "overrides": over, "circles_per_clump": r["pebbles"] / r["N"]}
             out.append(r)
     return out
@@ -199,12 +203,17 @@ def figure(rows: list, analysis: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def _bold(v: float, on) -> str:
+    return f"**{v:+.1f}**" if on else f"{v:+.1f}"
+
+
 def table(rows: list) -> str:
     L = ["| knob | setting | seed | N | circles/clump | n | phi_p | d phi_p | psi_p | d psi_p | I | wall s | cost x |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    # d phi_p in bold where it exceeds twice the reference's seed-to-seed sd (resolved)
     for r in rows:
         L.append(f"| {r['knob']} | {r['label']} | {r['seed']} | {r['N']} | {r['circles_per_clump']:.1f} | "
-                 f"{r['n']:.3f} | {r['phi_p']:.1f} | {r.get('d_phi_p', 0):+.1f} | {r['psi_p']:.1f} | "
+                 f"{r['n']:.3f} | {r['phi_p']:.1f} | {_bold(r.get('d_phi_p', 0), r.get('resolved'))} | {r['psi_p']:.1f} | "
                  f"{r.get('d_psi_p', 0):+.1f} | {r['I']:.2g} | {r['total_s']:.0f} | {r.get('cost_ratio', 1):.2f} |")
     return "\n".join(L)
 
@@ -234,7 +243,7 @@ def main() -> int:
     res = run_map(a)
     rows = res["rows"]
     out["analysis"] = analyse(rows)
-    if a.combine and out["analysis"] and not a.report_only:
+    if a.combine and out["analysis"]:
         rows += combine(a, out["analysis"])
         analyse(rows)
     out["rows"] = rows

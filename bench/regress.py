@@ -154,18 +154,23 @@ def b_dem_uniform(cc, quick, reps, work):
     from clumpcore import dem
 
     n = 300 if quick else 1000
-    path = Path(work) / f"uniform{n}.h5"
+    path = Path(work) / f"uniform{n}.npy"     # the packed poses (plain numpy: any version reads them)
     if not path.exists():
         s = dem.rain_scene(n_clumps=n, seed=0)
         dem.pack(s.world, ratio=1e-3)
-        s.world.save_checkpoint(str(path))
+        np.save(path, np.asarray(s.world.positions))
+
+    def packed():
+        w = dem.rain_scene(n_clumps=n, seed=0).world
+        w.positions[:] = np.load(path)
+        return w
+
     steps = 2000 if quick else 10000
     out = {"unit": "pebble-steps/s"}
     for th in (1, 2):
         rates = []
         for _ in range(reps):
-            w, _, _ = dem.load_checkpoint(str(path))
-            rates.append(_steps_rate(w, steps, th))
+            rates.append(_steps_rate(packed(), steps, th))
         out[f"rate_{th}t"] = rates
     out["rate"] = out["rate_2t"]
     return out

@@ -31,7 +31,8 @@ def _write_text(path, text: str) -> None:
         with open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
 
-__all__ = ["write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv",
+__all__ = ["write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
+           "lammps_molecule", "read_lammps_molecule", "read_lammps_bodies_dump",
            "specimen_to_json", "world_to_csv", "world_to_json", "read_circles_csv"]
 
 
@@ -241,3 +242,194 @@ def read_circles_csv(path) -> np.ndarray:
     if not rows or [h.strip() for h in rows[0]] != ["x", "y", "r"]:
         raise ValueError(f"{path}: not a circle CSV (header x, y, r)")
     return np.array([[float(v) for v in r] for r in rows[1:]], float).reshape(-1, 3)
+
+
+# ---------------------------------------------------------------------------------------- LAMMPS
+def _num(x) -> str:
+    return repr(float(x))
+
+
+def lammps_molecule(circles_m, mass: float, inertia_zz: float, path, comment: str = "clumpcore clump") -> None:
+    """A LAMMPS molecule template of one clump: circles (x, y, r in m, about the centre of mass)
+    as spheres, with the header lines ``mass``, ``com`` and ``inertia`` giving the exact-union
+    values (LAMMPS would otherwise sum the member spheres and count their overlaps twice). In 2-D
+    only Izz acts; Ixx = Iyy = Izz/2 (a plate's, for a disc exactly) keep the tensor valid."""
+    c = np.asarray(circles_m, float).reshape(-1, 3)
+    lines = [f"# {comment}", "", f"{len(c)} atoms", f"mass {_num(mass)}", "com 0 0 0",
+             f"inertia {_num(inertia_zz / 2)} {_num(inertia_zz / 2)} {_num(inertia_zz)} 0 0 0", "", "Coords", ""]
+    lines += [f"{i + 1} {_num(x)} {_num(y)} 0" for i, (x, y, _) in enumerate(c)]
+    lines += ["", "Types", ""] + [f"{i + 1} 1" for i in range(len(c))]
+    lines += ["", "Diameters", ""] + [f"{i + 1} {_num(2 * r)}" for i, (_, _, r) in enumerate(c)]
+    share = np.pi * c[:, 2] ** 2 / (np.pi * c[:, 2] ** 2).sum() * mass     # per-sphere masses sum to the body's
+    lines += ["", "Masses", ""] + [f"{i + 1} {_num(m)}" for i, m in enumerate(share)]
+    _write_text(path, "\n".join(lines) + "\n")
+
+
+def read_lammps_molecule(path) -> dict:
+    """circles (x, y, r), mass, com and inertia back from :func:`lammps_molecule` (round trip)."""
+    with open(os.fspath(path)) as f:
+        text = f.read().splitlines()
+    out, sec, coords, diam = {}, None, {}, {}
+    for line in text:
+        s = line.split("#")[0].strip()
+        if not s:
+            continue
+        w = s.split()
+        if w[0] in ("Coords", "Types", "Diameters", "Masses"):
+            sec = w[0]
+            continue
+        if sec is None:
+            if len(w) == 2 and w[1] == "atoms":
+                out["atoms"] = int(w[0])
+            elif w[0] in ("mass", "com", "inertia"):
+                vals = [float(v) for v in w[1:]]
+                out[w[0]] = vals[0] if w[0] == "mass" else vals
+        elif sec == "Coords":
+            coords[int(w[0])] = (float(w[1]), float(w[2]))
+        elif sec == "Diameters":
+            diam[int(w[0])] = float(w[1])
+    ids = sorted(coords)
+    out["circles"] = np.array([[coords[i][0], coords[i][1], diam[i] / 2] for i in ids])
+    return out
+
+
+def _shares(local: np.ndarray, r: np.ndarray, mass: float) -> np.ndarray:
+    """Masses of a body's spheres: area shares corrected (least norm) so that they sum to
+    ``mass`` and their centre lies at the body's centre of mass (the origin of ``local``)."""
+    m0 = r ** 2 / (r ** 2).sum() * mass
+    if len(r) == 1:
+        return m0
+    A = np.vstack([np.ones(len(r)), local[:, 0], local[:, 1]])
+    b = np.array([mass, 0.0, 0.0])
+    lam = np.linalg.lstsq(A @ A.T, b - A @ m0, rcond=None)[0]
+    m = m0 + A.T @ lam
+    if np.any(m <= 0):         # a lopsided clump: keep the shares (the weight still sums right)
+        return m0
+    return m
+
+
+def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
+    """A World as a LAMMPS run: ``clumps.data`` (every pebble a sphere, molecule = its body),
+    ``bodies.infile`` (each body's exact-union mass, centre of mass and inertia, given to
+    ``fix rigid/small ... infile`` so that LAMMPS does not sum the pebbles), one molecule
+    template per body (``mol/body_<k>.txt``) and ``in.clumpcore``: 2-D, gran/hooke/history,
+    fix rigid/small, enforce2d, gravity, the box as wall/gran planes, the same time step, and a
+    ``compute rigid/local`` dump of every body (``bodies.dump``) at the first and last step.
+
+    Mapping (stated because LAMMPS's model is not ours): LAMMPS has one kn per pair style, we
+    have kn = E*·t·2 r_min/(r1+r2) per pebble pair: kn = E*·t (equal radii) is used; walls 2·E*_w·t;
+    kt = kn/κ; LAMMPS's dashpots are m_eff·γ·v with one γ, so γn = 2βn·sqrt(kn/m_eff) for two
+    median bodies (m_eff = m/2; walls: m) and γt likewise. Walls must be fixed, horizontal or
+    vertical segments (an add_box); other walls are refused with their index."""
+    folder = os.fspath(folder)
+    os.makedirs(os.path.join(folder, "mol"), exist_ok=True)
+    world.step(0)
+    pts = np.asarray(world.pebble_positions, float)
+    rad = np.asarray(world.pebble_radii, float)
+    body = np.asarray(world.pebble_body)
+    local = np.asarray(world.pebble_local, float)
+    pos = np.asarray(world.positions, float)
+    vel = np.asarray(world.velocities, float)
+    mass, inertia = np.asarray(world.masses, float), np.asarray(world.inertias, float)
+    walls = np.asarray(world.wall_points(), float).reshape(-1, 4)
+    wv = np.asarray(world.wall_velocities(), float).reshape(-1, 2)
+    xplanes, yplanes = set(), set()
+    for k, (x0, y0, x1, y1) in enumerate(walls):
+        if np.any(wv[k] != 0):
+            raise ValueError(f"LAMMPS export: wall {k} moves; only fixed walls are exported")
+        if x0 == x1:
+            xplanes.add(float(x0))
+        elif y0 == y1:
+            yplanes.add(float(y0))
+        else:
+            raise ValueError(f"LAMMPS export: wall {k} is neither horizontal nor vertical; "
+                             "only axis-aligned walls (a box) are exported")
+    if not xplanes and not yplanes:
+        raise ValueError("LAMMPS export: the scene has no walls")
+    t = world.params.thickness
+    mp, mw = world.material("particle"), world.material("wall")
+    m_med = float(np.median(mass))
+    kn, knw = mp.modulus * t, 2 * mw.modulus * t
+    kt, ktw = kn / mp.kappa, knw / mw.kappa
+    gn, gt = 2 * mp.beta_n * np.sqrt(kn / (m_med / 2)), 2 * mp.beta_s * np.sqrt(kt / (m_med / 2))
+    gnw, gtw = 2 * mw.beta_n * np.sqrt(knw / m_med), 2 * mw.beta_s * np.sqrt(ktw / m_med)
+    reach = float(np.max(np.hypot(*(pts - pos[body, :2]).T) + rad))
+    lo = np.minimum(pts.min(0), walls.reshape(-1, 2).min(0)) - 2 * reach
+    hi = np.maximum(pts.max(0), walls.reshape(-1, 2).max(0)) + 2 * reach
+    skin = world.params.skin if world.params.skin > 0 else 0.15 * float(np.median(rad))
+    data = ["clumpcore scene", "", f"{len(rad)} atoms", "1 atom types", "0 bonds", "1 bond types", "",
+            f"{_num(lo[0])} {_num(hi[0])} xlo xhi", f"{_num(lo[1])} {_num(hi[1])} ylo yhi",
+            f"{_num(-t / 2)} {_num(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "", "Atoms # hybrid", ""]
+    # hybrid sphere bond: id type x y z diameter density molecule; the density gives each sphere a
+    # mass (pair damping uses the rigid body's, from the infile)
+    dens = world.density * t
+    data += [f"{i + 1} 1 {_num(pts[i, 0])} {_num(pts[i, 1])} 0 {_num(2 * rad[i])} {_num(dens)} {body[i] + 1}"
+             for i in range(len(rad))]
+    _write_text(os.path.join(folder, "clumps.data"), "\n".join(data) + "\n")
+    inf = ["# clumpcore: exact-union mass, centre of mass and inertia per body (molecule ID)",
+           f"{world.n_bodies}"]
+    for b in range(world.n_bodies):
+        izz = inertia[b]
+        inf.append(" ".join([str(b + 1), _num(mass[b]), _num(pos[b, 0]), _num(pos[b, 1]), "0",
+                             _num(izz / 2), _num(izz / 2), _num(izz), "0", "0", "0",
+                             _num(vel[b, 0]), _num(vel[b, 1]), "0", "0", "0", _num(izz * vel[b, 2]), "0", "0", "0"]))
+    _write_text(os.path.join(folder, "bodies.infile"), "\n".join(inf) + "\n")
+    first = np.searchsorted(body, np.arange(world.n_bodies + 1))
+    # per-sphere masses that sum to each body's mass with their centre at its centre of mass, so
+    # that LAMMPS's per-atom gravity gives the right weight and no torque
+    atom_mass = np.concatenate([_shares(local[first[b]:first[b + 1]], rad[first[b]:first[b + 1]], mass[b])
+                                for b in range(world.n_bodies)])
+    _write_text(os.path.join(folder, "masses.atoms"),
+                f"# atom-ID mass (kg)\n{len(atom_mass)}\n" + "\n".join(f"{i + 1} {_num(m)}" for i, m in enumerate(atom_mass)) + "\n")
+    for b in range(world.n_bodies):
+        circ = np.column_stack([local[first[b]:first[b + 1]], rad[first[b]:first[b + 1]]])
+        lammps_molecule(circ, mass[b], inertia[b], os.path.join(folder, "mol", f"body_{b + 1}.txt"),
+                        comment=f"clumpcore body {b}")
+    xs, ys = sorted(xplanes), sorted(yplanes)
+    wall_fixes = []
+    if xs:
+        wall_fixes.append(f"fix xwalls all wall/gran hooke/history {_num(knw)} {_num(ktw)} {_num(gnw)} {_num(gtw)} "
+                          f"{_num(mw.friction)} 1 xplane {_num(xs[0])} {_num(xs[-1]) if len(xs) > 1 else 'NULL'}")
+    if ys:
+        wall_fixes.append(f"fix ywalls all wall/gran hooke/history {_num(knw)} {_num(ktw)} {_num(gnw)} {_num(gtw)} "
+                          f"{_num(mw.friction)} 1 yplane {_num(ys[0])} {_num(ys[-1]) if len(ys) > 1 else 'NULL'}")
+    g = world.params.gravity
+    gmag = float(np.hypot(*g))
+    deck = [
+        "# clumpcore scene for LAMMPS (written by clumpcore.export.to_lammps)",
+        "units si", "dimension 2", "atom_style hybrid sphere bond", "boundary f f p", "atom_modify map array",
+        f"comm_modify vel yes cutoff {_num(2.5 * reach)}", "newton off", "read_data clumps.data",
+        "variable m atomfile masses.atoms", "set group all mass v_m",
+        f"neighbor {_num(skin)} bin", "neigh_modify delay 0 every 1 check yes exclude molecule/intra all",
+        f"pair_style gran/hooke/history {_num(kn)} {_num(kt)} {_num(gn)} {_num(gt)} {_num(mp.friction)} 1",
+        "pair_coeff * *", *wall_fixes,
+        (f"fix grav all gravity {_num(gmag)} vector {_num(g[0] / gmag)} {_num(g[1] / gmag)} 0" if gmag > 0 else ""),
+        "fix bodies all rigid/small molecule infile bodies.infile", "fix 2d all enforce2d",
+        f"timestep {_num(world.dt)}",
+        "compute rb all rigid/local bodies mol mass x y vx vy inertiax inertiay inertiaz",
+        f"dump rbd all local {max(1, int(steps))} bodies.dump c_rb[1] c_rb[2] c_rb[3] c_rb[4] c_rb[5] c_rb[6] c_rb[7] c_rb[8] c_rb[9]",
+        "dump_modify rbd format float %.17g",
+        "thermo_style custom step time", f"thermo {max(1, int(thermo))}", f"run {int(steps)}", ""]
+    _write_text(os.path.join(folder, "in.clumpcore"), "\n".join(line for line in deck if line != "") + "\n")
+    return {"folder": folder, "bodies": world.n_bodies, "pebbles": world.n_pebbles, "kn": kn, "kn_wall": knw,
+            "gamma_n": gn, "gamma_n_wall": gnw, "steps": int(steps)}
+
+
+def read_lammps_bodies_dump(path) -> list:
+    """[{step, rows}] from the ``compute rigid/local`` dump of :func:`to_lammps`: each row the
+    body's molecule ID (our body index + 1), mass, x, y, vx, vy and principal inertias, by ID."""
+    with open(os.fspath(path)) as f:
+        lines = f.read().splitlines()
+    out, i = [], 0
+    while i < len(lines):
+        if lines[i].startswith("ITEM: TIMESTEP"):
+            step, n = int(lines[i + 1]), int(lines[i + 3])
+            j = i + 4
+            while not lines[j].startswith("ITEM: ENTRIES"):
+                j += 1
+            rows = np.array([[float(v) for v in lines[j + 1 + k].split()] for k in range(n)]).reshape(n, -1)
+            out.append({"step": step, "rows": rows[np.argsort(rows[:, 0])] if n else rows})
+            i = j + 1 + n
+        else:
+            i += 1
+    return out
