@@ -5,7 +5,7 @@ compared with the whole image) and against the same grains as a 0/1/2 mask (JSON
     .venv/bin/python bench/bench_labels.py --width 2000 --height 1500
 
 The label image is synthetic: touching ellipses of random size and orientation on a jittered
-lattice (seeded), uint32 labels in shuffled order; the 0/1/2 mask of it draws a boundary line (2)
+lattice (seeded), int32 labels in shuffled order; the 0/1/2 mask of it draws a boundary line (2)
 between neighbouring labels. The 0.5.0 method is timed on --old-sample labels and scaled to all.
 """
 from __future__ import annotations
@@ -26,7 +26,7 @@ def label_image(width: int, height: int, pitch: int, seed: int = 0) -> np.ndarra
     import cv2
 
     rng = np.random.default_rng(seed)
-    lab = np.zeros((height, width), np.uint32)
+    lab = np.zeros((height, width), np.int32)
     rows, cols = height // pitch, width // pitch
     ids = rng.permutation(rows * cols) + 1
     k = 0
