@@ -140,12 +140,12 @@ def _outline_of(g) -> tuple:
     if isinstance(g, Grain):
         return g.outline, g.source, g.label
     a = np.asarray(g)
-    if a.ndim == 2 and a.shape[1] != 2 and min(a.shape) >= 3 and a.dtype.kind in "biuf":
+    if a.ndim == 2 and min(a.shape) >= 8 and a.dtype.kind in "biuf":   # an image (an outline is (n, 2))
         return grain_of_image(a).outline, "", 0
     a = np.asarray(g, dtype=float)
     if a.ndim != 2 or a.shape[1] != 2:
-        raise ValueError(f"outline must be an (n, 2) array of x, y or a 2-D single-grain image; "
-                         f"got shape {a.shape}")
+        raise ValueError(f"outline must be an (n, 2) array of x, y or a 2-D single-grain image "
+                         f"(at least 8 x 8 px); got shape {a.shape}")
     return a, "", 0
 
 
