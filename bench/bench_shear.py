@@ -38,6 +38,9 @@ import clumpcore as cc
 from clumpcore import dem
 from clumpcore.shear import DirectShear, ShearConfig, run_test
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from regress import _steps_rate  # noqa: E402
+
 WORK = Path(__file__).resolve().parent / ".cache" / "shear"
 
 
@@ -94,13 +97,7 @@ def threads_section(work: Path, steps: int) -> list:
     for label, make in scenes:
         for th in (1, 2):
             w = make()
-            p = w.params
-            p.threads = th
-            w.params = p
-            w.step(200)
-            t = time.perf_counter()
-            w.step(steps)
-            s = time.perf_counter() - t
+            s = w.n_pebbles * steps / _steps_rate(w, steps, th, warmup=200)
             rows.append({"scene": label, "threads": th, "bodies": w.n_bodies, "pebbles": w.n_pebbles,
                          "contacts": w.contacts(), "steps": steps, "seconds": s,
                          "pebble_steps_per_s": w.n_pebbles * steps / s})

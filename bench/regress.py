@@ -122,11 +122,13 @@ def b_specimen(cc, quick, reps, work):
     return {"time_s": ts, "unit": "s", "N": int(spec.N)}
 
 
-def _steps_rate(w, steps, threads):
+def _steps_rate(w, steps, threads, warmup: int = 0):
+    """Pebble-steps per second of ``steps`` steps on ``threads`` threads (after ``warmup``;
+    bench_shear.py uses it too)."""
     p = w.params
     p.threads = threads
     w.params = p
-    w.step(0)
+    w.step(warmup)
     t0 = time.perf_counter()
     w.step(steps)
     return w.n_pebbles * steps / (time.perf_counter() - t0)
