@@ -4,6 +4,7 @@
     .venv/bin/python bench/regress.py --against 38dd246                # against a git ref, built here
     .venv/bin/python bench/regress.py --record                         # store as bench/history/<version>.json
     .venv/bin/python bench/regress.py --quick --markdown               # the table for RESULTS.md
+    .venv/bin/python bench/regress.py --report bench/history/0.6.0-quick.json --stored bench/history/0.3.0-quick.json
 
 The suite (each item timed over --reps repeats; medians and spread; accuracy figures ride along):
 
@@ -20,8 +21,9 @@ The suite (each item timed over --reps repeats; medians and spread; accuracy fig
 
 The reference is the same suite run in the same invocation on another checkout (--against REF:
 a git worktree built into its own venv under bench/.cache/regress/, so machine noise cancels:
-the two alternate, --rounds times), or, without --against, the stored JSON of the newest other
-version in bench/history/ (marked "stored": an earlier run on possibly another machine state).
+the two alternate, --rounds times), or, without --against, the newest stored run in
+bench/history/ (this version's baseline, else the newest older version's; marked "stored": an
+earlier run on possibly another machine state).
 Ratios are current / reference (time: > 1 is slower; rates: < 1 is slower). The exit status is
 1 when an accuracy figure is outside its tolerance (never on time: machines are noisy).
 """
@@ -340,12 +342,13 @@ def table(rows, cur, ref, how) -> str:
 
 
 def newest_stored(version: str, quick: bool) -> Path | None:
-    """The stored run of the newest other version of the same suite (quick or full); this
-    version's own when there is no other."""
-    files = sorted((p for p in HISTORY.glob("*.json") if p.stem.endswith("-quick") == quick),
-                   key=lambda p: [int(x) if x.isdigit() else x for x in p.stem.split("-")[0].split(".")])
-    other = [p for p in files if p.stem.split("-")[0] != version]
-    return other[-1] if other else (files[-1] if files else None)
+    """The stored run of the same suite (quick or full) of the newest version in bench/history/
+    (this version's own baseline when it has one, else the newest older one)."""
+    def key(p):
+        return [int(x) if x.isdigit() else 0 for x in p.stem.split("-")[0].split(".")]
+
+    files = sorted((p for p in HISTORY.glob("*.json") if p.stem.endswith("-quick") == quick), key=key)
+    return files[-1] if files else None
 
 
 def main() -> int:
@@ -354,14 +357,27 @@ def main() -> int:
     ap.add_argument("--reps", type=int, default=None, help="repeats per item (default 3, quick 2)")
     ap.add_argument("--rounds", type=int, default=1, help="with --against: alternate the two this many times")
     ap.add_argument("--against", help="git ref of the reference checkout (built once under bench/.cache/regress)")
-    ap.add_argument("--stored", type=Path, help="stored reference JSON (default: newest other version in bench/history)")
+    ap.add_argument("--stored", type=Path, help="stored reference JSON (default: the newest stored run in bench/history)")
     ap.add_argument("--only", nargs="*", help="run only these items")
     ap.add_argument("--record", action="store_true", help="write bench/history/<version>[-quick].json")
     ap.add_argument("--json", type=Path, help="write the comparison JSON here")
     ap.add_argument("--markdown", action="store_true", help="print the table only (for RESULTS.md)")
     ap.add_argument("--work", default=str(CACHE / "work"))
+    ap.add_argument("--report", type=Path, metavar="HISTORY_JSON",
+                    help="run nothing: the table of a stored run (bench/history/...) against --stored, "
+                         "for RESULTS.md")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.report:
+        with open(a.report) as f:
+            cur = json.load(f)
+        ref = None
+        if a.stored:
+            with open(a.stored) as f:
+                ref = json.load(f)
+        rows, failures = compare(cur, ref)
+        print(table(rows, cur, ref, f"stored {a.stored.name}" if a.stored else "no reference"))
+        return 1 if failures else 0
     reps = a.reps or (2 if a.quick else 3)
     if a.worker:
         res = run_suite(a.quick, reps, a.work, a.only)
