@@ -132,7 +132,13 @@ def test_real_masks_lose_their_cut_grains(grains_dir, name, kept, refused):
                               connectivity=4, edge_margin=1)
     assert len(gs) == kept
     assert len(old) - len(gs) == refused
-    assert all(max(g.bbox[0], g.bbox[1]) >= 0 for g in gs)
+    # every kept grain has the 3 px of clearance from the frame on every side
+    mask = cv2.imread(str(path), cv2.IMREAD_UNCHANGED) == 1
+    top, bottom, left, right = frame_widths(mask)
+    h, w = mask.shape
+    for g in gs:
+        x0, y0, bw, bh = g.bbox
+        assert min(y0 - top, h - y0 - bh - bottom, x0 - left, w - x0 - bw - right) >= 3
 
 
 def test_single_grain_image_arrays_are_accepted(tmp_path):

@@ -531,6 +531,15 @@ def cmd_study(a) -> int:
     return 0
 
 
+def _image_args(p) -> None:
+    """The options of every command that reads grain images."""
+    from .image import EDGE_MARGIN
+
+    p.add_argument("--edge-margin", dest="edge_margin", type=int, default=EDGE_MARGIN,
+                   help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
+    p.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clumpcore", description="soil grain images to DEM clumps")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -541,9 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     m.add_argument("--pixel-size-mm", dest="pixel_size_mm", type=float,
                    help="mm per pixel: adds d_mm, r_ins_mm, corner_r_mm ... to the CSV and summary")
-    m.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
-        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
-    m.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
+    _image_args(m)
     m.add_argument("--min-area", dest="min_area", type=float, default=100.0, help="pixels")
     m.add_argument("--threads", type=int, default=0, help="0: all cores")
     m.add_argument("--strict", action="store_true", help="stop at the first unreadable file")
@@ -559,9 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plot", help="picture path (one grain) or prefix (several)")
     c.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     c.add_argument("--label", type=int, help="clump only the grain with this label (a component of a mask, a label value)")
-    c.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
-        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
-    c.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
+    _image_args(c)
     c.add_argument("--min-area", dest="min_area", type=float, default=100.0)
     c.add_argument("--strict", action="store_true", help="stop at the first unreadable file or failed grain")
     c.add_argument("--split-merged", action="store_true", help="cut likely touching grains apart first")
@@ -581,9 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--min-area", type=float, default=2000.0,
                    help="real grains under this many pixels are left out (roundness unreliable below ~50 px)")
     b.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
-    b.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
-        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
-    b.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
+    _image_args(b)
     b.add_argument("--shape-check", action="store_true",
                    help="leave out clumps whose own R or S misses the grain's after the shape guard's retries")
     b.add_argument("--param", action="append", metavar="NAME=VALUE",
@@ -630,9 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--shape", choices=["gaussian", "empirical"], default="gaussian",
                     help="(R, S): the fitted 2-D Gaussian, or the measured pairs")
     sp.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
-    sp.add_argument("--edge-margin", dest="edge_margin", type=int, default=3,
-        help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
-    sp.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")
+    _image_args(sp)
     sp.add_argument("--shear", metavar="DIR", help="run the direct shear test on it (box at --scale) into DIR")
     sp.add_argument("--scale", type=float, default=0.3, help="box scale for --shear")
     sp.add_argument("--state", choices=["dense", "loose"], default="dense", help="for --shear")

@@ -170,10 +170,10 @@ class World(_core.World):
             while done < n:
                 k = min(chunk, n - done)
                 if vtk is not None:    # stop at each snapshot step
-                    k = min(k, max(1, vtk.next_due(self.steps_done + 1) - self.steps_done))
+                    k = vtk.clip(self.steps_done, k)
                 self.step(k)
                 done += k
-                if vtk is not None and self.steps_done % vtk.every == 0:
+                if vtk is not None:
                     vtk.maybe(self)
                 if bar is not None:
                     bar.update(k)

@@ -25,15 +25,15 @@ import numpy as np
 
 from ._io import atomic_output
 
+__all__ = ["write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
+           "lammps_molecule", "read_lammps_molecule", "read_lammps_bodies_dump",
+           "specimen_to_json", "world_to_csv", "world_to_json", "read_circles_csv"]
+
 
 def _write_text(path, text: str) -> None:
     with atomic_output(os.fspath(path)) as tmp:
         with open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
-
-__all__ = ["write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
-           "lammps_molecule", "read_lammps_molecule", "read_lammps_bodies_dump",
-           "specimen_to_json", "world_to_csv", "world_to_json", "read_circles_csv"]
 
 
 # ---------------------------------------------------------------------------------------- VTK
@@ -120,6 +120,10 @@ class VTKRecorder:
         """The step of the next snapshot at or after ``step``."""
         return -(-step // self.every) * self.every
 
+    def clip(self, step: int, k: int) -> int:
+        """``k`` steps from ``step``, shortened to end on the next snapshot step."""
+        return min(k, max(1, self.next_due(step + 1) - step))
+
     def maybe(self, world) -> bool:
         k = int(world.steps_done) // self.every
         if self.last is not None and k <= self.last:
@@ -183,11 +187,9 @@ def clump_to_json(clump, path, d_mm: float = 1.0, density: float = 2650.0, thick
 
 def specimen_to_csv(spec, path) -> None:
     """Every circle of a specimen (mm, particle frame) with its particle id."""
-    rows = []
-    for k in range(spec.N):
-        for x, y, r in spec.circles[spec.offset[k]:spec.offset[k + 1]]:
-            rows.append((k, x, y, r))
-    _write_rows(path, ["particle", "x_mm", "y_mm", "r_mm"], rows)
+    owner = np.repeat(np.arange(spec.N), np.diff(spec.offset))
+    _write_rows(path, ["particle", "x_mm", "y_mm", "r_mm"],
+                [(int(k), *c) for k, c in zip(owner, np.asarray(spec.circles, float))])
 
 
 def specimen_to_json(spec, path, density: float = 2650.0) -> None:
@@ -231,7 +233,6 @@ def world_to_json(world, path) -> None:
            "materials": {k: {f: getattr(world.material(k), f) for f in ("modulus", "kappa", "friction", "beta_n", "beta_s")}
                          for k in ("particle", "wall")},
            "walls": np.asarray(world.wall_points(), float).tolist(), "bodies": bodies}
-    del pos, vel
     _write_text(path, json.dumps(doc))
 
 
@@ -260,7 +261,7 @@ def lammps_molecule(circles_m, mass: float, inertia_zz: float, path, comment: st
     lines += [f"{i + 1} {_num(x)} {_num(y)} 0" for i, (x, y, _) in enumerate(c)]
     lines += ["", "Types", ""] + [f"{i + 1} 1" for i in range(len(c))]
     lines += ["", "Diameters", ""] + [f"{i + 1} {_num(2 * r)}" for i, (_, _, r) in enumerate(c)]
-    share = np.pi * c[:, 2] ** 2 / (np.pi * c[:, 2] ** 2).sum() * mass     # per-sphere masses sum to the body's
+    share = _shares(c[:, :2], c[:, 2], mass)      # per-sphere masses: the body's, centred on its COM
     lines += ["", "Masses", ""] + [f"{i + 1} {_num(m)}" for i, m in enumerate(share)]
     _write_text(path, "\n".join(lines) + "\n")
 

@@ -318,6 +318,19 @@ def rotated_masks(img, angles) -> list:
             for a in angles]
 
 
+def grain_of_image(img) -> Grain:
+    """The one grain of a single-grain image array: a boolean mask, or a two-valued or grey image
+    of either polarity (the grain is the class that covers less of the border; Otsu for grey). It must not touch the array's
+    border (pad a tight crop: ``np.pad(mask, 2)``); no grain or several is an error."""
+    a = np.asarray(img)
+    fg = a if a.dtype == bool else _binarize(a, "image")   # the class that covers less of the border
+    gs = grains_from_mask(fg, "image", min_area=0, edge_margin=1)
+    if len(gs) != 1:
+        why = "; ".join(r for _, _, r in gs.skipped[:3])
+        raise ValueError(f"image: expected one grain, found {len(gs)}" + (f" ({why})" if why else ""))
+    return gs[0]
+
+
 def _looks_like_labels(gray: np.ndarray) -> bool:
     """An integer image wider than 8 bits, with more than 3 values and piecewise constant (most
     pixels equal their right neighbour): a label image (each value one grain), not a photo."""
@@ -383,15 +396,15 @@ def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: 
         raise ValueError(f"{path}: not a readable image")
     if img.size == 0:
         raise ValueError(f"{path}: image is empty")
-    if kind == "labels" and img.ndim == 3 and img.shape[2] >= 3 and not (
-            np.array_equal(img[:, :, 0], img[:, :, 1]) and np.array_equal(img[:, :, 0], img[:, :, 2])):
-        raise ValueError(f"{path}: a colour image, not a label image (a label image has one integer "
-                         "channel; with a folder of photos and masks, choose the masks with --glob)")
     return _grains_of_image(img, path, kind, min_area, tolerance, split, edge_margin)
 
 
 def _grains_of_image(img: np.ndarray, path: str, kind: str, min_area: float, tolerance: float,
                      split: bool = False, edge_margin: int = EDGE_MARGIN) -> GrainSet:
+    if kind == "labels" and img.ndim == 3 and img.shape[2] >= 3 and not (
+            np.array_equal(img[:, :, 0], img[:, :, 1]) and np.array_equal(img[:, :, 0], img[:, :, 2])):
+        raise ValueError(f"{path}: a colour image, not a label image (a label image has one integer "
+                         "channel; with a folder of photos and masks, choose the masks with --glob)")
     if img.dtype == bool:
         img = img.astype(np.uint8)
     gray = _to_gray(img, path)

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _core
 from ._io import isatty
-from .image import Grain
+from .image import Grain, grain_of_image
 
 __all__ = ["Measurement", "RoundnessParams", "measure", "measure_many", "params"]
 
@@ -147,21 +147,6 @@ def _outline_of(g) -> tuple:
         raise ValueError(f"outline must be an (n, 2) array of x, y or a 2-D single-grain image "
                          f"(at least 8 x 8 px); got shape {a.shape}")
     return a, "", 0
-
-
-def grain_of_image(img) -> Grain:
-    """The one grain of a single-grain image array: a boolean mask, or a two-valued or grey image
-    of either polarity (the grain is the class that covers less of the border; Otsu for grey). It must not touch the array's
-    border (pad a tight crop: ``np.pad(mask, 2)``); no grain or several is an error."""
-    from .image import _binarize, grains_from_mask
-
-    a = np.asarray(img)
-    fg = a if a.dtype == bool else _binarize(a, "image")   # the class that covers less of the border
-    gs = grains_from_mask(fg, "image", min_area=0, edge_margin=1)
-    if len(gs) != 1:
-        why = "; ".join(r for _, _, r in gs.skipped[:3])
-        raise ValueError(f"image: expected one grain, found {len(gs)}" + (f" ({why})" if why else ""))
-    return gs[0]
 
 
 def measure(grain, p: RoundnessParams | None = None, **kw) -> Measurement:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .image import EDGE_MARGIN
 from .psd import RosinRammler, fractions
 from .sampling import ShapeDistribution, draw_locations
 
@@ -245,7 +246,7 @@ class GrainSoil:
 
 def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gaussian",
                 kind: str = "auto", min_area: float = 100.0, threads: int = 0,
-                progress: bool | None = None, edge_margin: int = 3, pattern: str | None = None) -> GrainSoil:
+                progress: bool | None = None, edge_margin: int = EDGE_MARGIN, pattern: str | None = None) -> GrainSoil:
     """Measure the grains in ``paths`` (images, GeoJSON, folders) and turn them into a soil.
 
     Sizes: d = 2 sqrt(A/pi) in mm (``pixel_size_mm`` per pixel). A 2-D specimen's "volume" is

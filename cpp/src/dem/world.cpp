@@ -259,9 +259,9 @@ void World::update_guard() {
   // mode is the top eigenpair (ω², v) of M^-½ K M^-½ and ζ = vᵀ M^-½ C M^-½ v / 2ω. Where dt
   // exceeds guard × that mode's stable step, the body's inertia (mass and moment alike; its
   // weight stays) is scaled until it is stable, as density scaling does in quasi-static DEM.
-  // Computed at each neighbour-list rebuild from the pairs within the skin (every contact that
-  // can touch before the next rebuild). A particle contact counts twice (an identical partner
-  // moving opposite), as critical_modes does.
+  // Computed at each neighbour-list rebuild from the listed pairs within a quarter skin (those
+  // touching or about to). A particle contact counts for both partners: for body b with factor
+  // 1 + m_b/m_other, at most 2 (an identical partner moving opposite, as critical_modes has it).
   const int n = n_bodies();
   stab_.assign(n, 1.0);
   guard_valid_ = true;

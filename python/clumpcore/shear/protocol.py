@@ -432,7 +432,7 @@ class DirectShear:
         while done < n:
             k = min(chunk, n - done)
             if rec is not None:    # end a chunk on each snapshot step
-                k = min(k, max(1, rec.next_due(self.world.steps_done + 1) - self.world.steps_done))
+                k = rec.clip(self.world.steps_done, k)
             self._step(k)
             done += k
             if bar is not None:
