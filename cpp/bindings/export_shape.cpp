@@ -44,6 +44,7 @@ pyb::dict to_dict(const Measurement& m) {
   d["smoothed"] = to_array(m.smoothed);
   d["key_points"] = pyb::array_t<int>(static_cast<pyb::ssize_t>(m.key_points.size()), m.key_points.data());
   d["scale"] = m.scale;
+  d["noise_px"] = m.noise_px;
   return d;
 }
 
@@ -77,6 +78,14 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("window_spread", &RoundnessParams::window_spread)
       .def_readwrite("smoothing_phases", &RoundnessParams::smoothing_phases)
       .def_readwrite("smoothing_spread", &RoundnessParams::smoothing_spread)
+      .def_readwrite("noise_px", &RoundnessParams::noise_px)
+      .def_readwrite("noise_est_window_px", &RoundnessParams::noise_est_window_px)
+      .def_readwrite("noise_floor_px", &RoundnessParams::noise_floor_px)
+      .def_readwrite("noise_tolerance", &RoundnessParams::noise_tolerance)
+      .def_readwrite("noise_fit_tolerance", &RoundnessParams::noise_fit_tolerance)
+      .def_readwrite("noise_window", &RoundnessParams::noise_window)
+      .def_readwrite("corner_merge_gap", &RoundnessParams::corner_merge_gap)
+      .def_readwrite("noise_window_floor_px", &RoundnessParams::noise_window_floor_px)
       .def("check", &RoundnessParams::check);
   m.def(
       "measure",

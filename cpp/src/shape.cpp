@@ -53,6 +53,17 @@ void RoundnessParams::check() const {
     bad("smoothing_spread", smoothing_spread, "must be in [0, 0.9)");
   if (!(sphericity_tie_px >= 0) || !std::isfinite(sphericity_tie_px))
     bad("sphericity_tie_px", sphericity_tie_px, "must be >= 0");
+  if (!std::isfinite(noise_px)) bad("noise_px", noise_px, "must be finite (< 0: estimate it)");
+  if (!(noise_est_window_px >= 4) || !std::isfinite(noise_est_window_px))
+    bad("noise_est_window_px", noise_est_window_px, "must be >= 4");
+  if (!(noise_floor_px >= 0) || !std::isfinite(noise_floor_px)) bad("noise_floor_px", noise_floor_px, "must be >= 0");
+  if (!(noise_tolerance >= 0) || !std::isfinite(noise_tolerance)) bad("noise_tolerance", noise_tolerance, "must be >= 0");
+  if (!(noise_fit_tolerance >= 0) || !std::isfinite(noise_fit_tolerance))
+    bad("noise_fit_tolerance", noise_fit_tolerance, "must be >= 0");
+  if (!(noise_window >= 0) || !std::isfinite(noise_window)) bad("noise_window", noise_window, "must be >= 0");
+  if (!std::isfinite(corner_merge_gap)) bad("corner_merge_gap", corner_merge_gap, "must be finite (< 0: no merging)");
+  if (!(noise_window_floor_px >= 0) || !std::isfinite(noise_window_floor_px))
+    bad("noise_window_floor_px", noise_window_floor_px, "must be >= 0");
 }
 
 int Measurement::RL() const { return static_cast<int>(std::lround(100.0 * R)); }
@@ -420,17 +431,25 @@ class CornerFinder {
 class CurvatureCorners {
  public:
   // `scale`: standard units per input pixel
-  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, double scale)
-      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm), tol_(prm.pixel_tolerance * scale),
+  // `noise_px`: the outline's segmentation noise level (input pixels)
+  CurvatureCorners(const Polygon& s, double r_ins, const RoundnessParams& prm, double scale, double noise_px)
+      : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm),
+        tol_((prm.pixel_tolerance + prm.noise_tolerance * noise_px) * scale),
+        fit_tol_((prm.pixel_tolerance + prm.noise_fit_tolerance * noise_px) * scale),
         scale_(scale), n_(static_cast<int>(s.size())) {
     // an outline that one circle fits within tolerance is a disc: a single corner, R = 1. Such
     // an outline lies inside the circle grown by the tolerance, which bounds its area: a grain
     // with more area cannot pass, and the whole-outline fit is skipped
-    const double r_max = (1 + prm_.fit_tolerance) * r_ins_, e_max = prm_.fit_tolerance * r_max + tol_;
+    const double r_max = (1 + prm_.fit_tolerance) * r_ins_ + tol_, e_max = prm_.fit_tolerance * r_max + tol_;
     if (std::abs(signed_area(s_)) > M_PI * (r_max + e_max) * (r_max + e_max)) return;
     const Circle disc = fit_circle(s_);
-    if (std::isfinite(disc.r) && disc.r <= (1 + prm_.fit_tolerance) * r_ins_ &&
-        worst_residual(disc, 0, n_) <= prm_.fit_tolerance * disc.r + tol_) {
+    // every point within tolerance, or (a noisy outline, whose worst points are outliers) the
+    // rms residual within 0.4 of the relative tolerance, half the pixel allowance and twice the
+    // noise level (1 px noise at 4 px correlation reads 0.26 and leaves 1 px rms on a disc)
+    if (std::isfinite(disc.r) && disc.r <= (1 + prm_.fit_tolerance) * r_ins_ + tol_ &&
+        (worst_residual(disc, 0, n_) <= prm_.fit_tolerance * disc.r + tol_ ||
+         (noise_px > 0 && rms_residual(disc) <= 0.4 * prm_.fit_tolerance * disc.r +
+                                                 (0.5 * prm_.pixel_tolerance + 2 * noise_px) * scale))) {
       disc_.circle = {disc.c, std::min(disc.r, r_ins_)};
       disc_.first = 0;
       disc_.last = n_ - 1;
@@ -460,12 +479,21 @@ class CurvatureCorners {
       if (b > a) split(a + off, b + off, out);
       i = j;
     }
+    merge_coincident(out);
     return out;
   }
 
  private:
   double at(int i) const { return (*k_)[((i % n_) + n_) % n_]; }
   const Vec2& pt(int i) const { return s_[((i % n_) + n_) % n_]; }
+  double rms_residual(const Circle& c) const {
+    double sum = 0;
+    for (int i = 0; i < n_; ++i) {
+      const double e = (pt(i) - c.c).norm() - c.r;
+      sum += e * e;
+    }
+    return std::sqrt(sum / n_);
+  }
   double worst_residual(const Circle& c, int lo, int hi) const {
     double worst = 0;
     for (int i = lo; i < hi; ++i) worst = std::max(worst, std::abs((pt(i) - c.c).norm() - c.r));
@@ -515,6 +543,36 @@ class CurvatureCorners {
     if (fit(lo, hi, w, c)) out.push_back(c);
   }
 
+  // Neighbouring corners whose circles nearly coincide (centres within half the smaller radius,
+  // radii within 20 %, arcs at most corner_merge_gap radii apart) are one corner that a dip in the curvature cut in two: counted twice,
+  // it would weigh double in the mean. They become one corner: the mean of the two circles
+  // weighted by their arcs' lengths (a circle refitted over both arcs would take in the flatter
+  // stretch between them), over both arcs, with the larger of the two weights.
+  void merge_coincident(std::vector<Corner>& cs) const {
+    if (prm_.corner_merge_gap < 0) return;
+    auto same = [this](const Corner& a, const Corner& b) {
+      const double lo = std::min(a.circle.r, b.circle.r), hi = std::max(a.circle.r, b.circle.r);
+      const double gap = (b.first - a.last + n_) % n_ - 1.0;  // outline points between the arcs
+      return lo >= 0.8 * hi && (a.circle.c - b.circle.c).norm() <= 0.5 * lo && gap <= prm_.corner_merge_gap * lo;
+    };
+    auto arc = [this](const Corner& c) { return static_cast<double>((c.last - c.first + n_) % n_ + 1); };
+    for (size_t i = 0; cs.size() > 1 && i < cs.size();) {
+      const size_t k = (i + 1) % cs.size();
+      if (!same(cs[i], cs[k])) { ++i; continue; }
+      const double wa = arc(cs[i]), wb = arc(cs[k]);
+      Corner m = cs[i];
+      m.circle.c = (wa * cs[i].circle.c + wb * cs[k].circle.c) / (wa + wb);
+      m.circle.r = std::min((wa * cs[i].circle.r + wb * cs[k].circle.r) / (wa + wb),
+                            (dist_(m.circle.c) + tol_) / prm_.inside_factor);
+      m.last = cs[k].last;
+      m.weight = std::max(cs[i].weight, cs[k].weight);
+      cs[i] = m;
+      cs.erase(cs.begin() + static_cast<long>(k));
+      if (k < i) --i;        // the wrapped pair: the first corner was removed
+      if (i > 0) --i;        // the merged corner may now coincide with the one before it
+    }
+  }
+
   static double smoothstep(double x) {
     x = std::min(1.0, std::max(0.0, x));
     return x * x * (3 - 2 * x);
@@ -533,7 +591,7 @@ class CurvatureCorners {
     };
     Circle c = fit_circle(points(lo, hi));
     while (hi - lo > prm_.min_corner_points && std::isfinite(c.r) &&
-           worst_residual(c, lo, hi) > prm_.fit_tolerance * c.r + tol_) {
+           worst_residual(c, lo, hi) > prm_.fit_tolerance * c.r + fit_tol_) {
       const double ea = std::abs((pt(lo) - c.c).norm() - c.r), eb = std::abs((pt(hi - 1) - c.c).norm() - c.r);
       (ea > eb) ? ++lo : --hi;
       c = refine_circle(points(lo, hi), c);  // one point fewer: start from the last fit
@@ -556,7 +614,8 @@ class CurvatureCorners {
   BoundaryDistance dist_;
   double r_ins_;
   const RoundnessParams& prm_;
-  double tol_;
+  double tol_;      // digitisation and noise allowance of the disc test and the clearance
+  double fit_tol_;  // ... and of the corner fits
   double scale_;
   int n_;
   const std::vector<double>* k_ = nullptr;
@@ -618,10 +677,35 @@ std::vector<Corner> chord_corners(const Polygon& s, double r_ins, const Roundnes
   return std::move(ph[pick].corners);
 }
 
+// Segmentation noise of an outline resampled at unit spacing (standard units; `scale` standard
+// units per input pixel), in input pixels: the robust spread (1.4826 × median absolute value)
+// of its normal residuals about a local quadratic fit over `window_px` pixels, less the
+// spread `floor_px` a clean pixel staircase has at any orientation. Corners sharper than the window
+// leave large residuals on a few points, which the median ignores.
+double estimate_noise_px(const Polygon& r, double scale, double window_px, double floor_px) {
+  const int n = static_cast<int>(r.size());
+  // at most an eighth of the perimeter: on a small grain a longer window spans its corners
+  const int q = std::max(5, static_cast<int>(std::lround(std::min(window_px * scale, n / 8.0))));
+  if (n < 2 * q) return 0;
+  // the pixel staircase (a period of a few pixels) is smoothed away first, so that what is
+  // measured is the boundary's own wander, whatever the orientation
+  const Polygon light = loess_closed(r, 0, std::max(5, static_cast<int>(std::lround(6 * scale))));
+  const Polygon f = loess_closed(r, 0, q);
+  std::vector<double> res(n);
+  for (int i = 0; i < n; ++i) {
+    const Vec2 t = f[(i + 1) % n] - f[(i - 1 + n) % n];
+    const double l = t.norm();
+    res[i] = l > 0 ? std::abs(cross(t, light[i] - f[i])) / l : 0.0;
+  }
+  std::nth_element(res.begin(), res.begin() + n / 2, res.end());
+  return std::max(0.0, 1.4826 * res[n / 2] / scale - floor_px);
+}
+
 }  // namespace
 
-Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAxis* axis) {
-  prm.check();
+Measurement measure(const Polygon& outline, const RoundnessParams& prm_in, MedialAxis* axis) {
+  prm_in.check();
+  RoundnessParams prm = prm_in;
   const Polygon p = validate_polygon(outline);
   Measurement m;
   const Moments mo = moments(p);
@@ -674,8 +758,15 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
   Polygon q(p.size());
   for (size_t i = 0; i < p.size(); ++i) q[i] = (p[i] - m.centroid) * m.scale;
   const int n = std::max(64, static_cast<int>(std::lround(perimeter(q) / prm.spacing)));
-  const int min_win = static_cast<int>(std::lround(prm.min_window_px * m.scale / prm.spacing));
   const Polygon resampled = resample_uniform(q, n);
+  // segmentation noise: estimated (or given), then the tolerances and windows grow with it
+  m.noise_px = prm.noise_px >= 0 ? prm.noise_px
+                                 : estimate_noise_px(resampled, m.scale / prm.spacing, prm.noise_est_window_px,
+                                                     prm.noise_floor_px);
+  if (m.noise_px > 0) {
+    prm.curvature_window_px *= 1 + prm.noise_window * std::max(0.0, m.noise_px - prm.noise_window_floor_px);
+  }
+  const int min_win = static_cast<int>(std::lround(prm.min_window_px * m.scale / prm.spacing));
   const Polygon s = loess_closed(resampled, prm.loess_span, min_win);
   // a corner narrower than half the smoothing window is an artefact of the smoothing
   const int window = std::max(static_cast<int>(std::lround(prm.loess_span * n)), min_win);
@@ -703,7 +794,7 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm, MedialAx
       const Polygon sl = nominal ? Polygon() :
           loess_closed(resampled, prm.loess_span * fl,
                        static_cast<int>(std::lround(fl * prm.min_window_px * m.scale / prm.spacing)));
-      CurvatureCorners finder(nominal ? s : sl, r_ins, prm, m.scale);
+      CurvatureCorners finder(nominal ? s : sl, r_ins, prm, m.scale, m.noise_px);
       for (int k = 0; k < np; ++k) {
         const double f = spread(k, np, prm.window_spread);
         const int half = std::max(static_cast<int>(std::lround(0.5 * f * prm.curvature_window / prm.spacing)),

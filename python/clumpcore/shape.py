@@ -31,7 +31,8 @@ _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_d
                 "min_corner_points", "phases", "corner_method", "curvature_window",
                 "curvature_window_px", "corner_split", "corner_level", "corner_softness",
                 "resolved_radius_px", "run_hysteresis", "sphericity_tie_px", "window_phases", "window_spread",
-                "smoothing_phases", "smoothing_spread")
+                "smoothing_phases", "smoothing_spread", "noise_px", "noise_est_window_px", "noise_floor_px",
+                "noise_tolerance", "noise_fit_tolerance", "noise_window", "noise_window_floor_px", "corner_merge_gap")
 
 
 def params(**kw) -> RoundnessParams:
@@ -85,6 +86,7 @@ class Measurement:
     corner_weights: np.ndarray = field(repr=False)  # (k,) weight of each in the mean radius
     smoothed: np.ndarray = field(repr=False)     # smoothed outline
     key_points: np.ndarray = field(repr=False)   # discretisation vertices (indices)
+    noise_px: float = 0.0        # segmentation noise level of the outline (estimated or given), px
     source: str = ""
     label: int = 0
 
@@ -132,7 +134,7 @@ def _from_dict(d: dict, source: str = "", label: int = 0) -> Measurement:
         S_diameter=d["S_diameter"], S_circle_ratio=d["S_circle_ratio"],
         S_perimeter=d["S_perimeter"], S_ellipse=d["S_ellipse"], R=d["R"], r_ins=d["mic"][2],
         mic=tuple(d["mic"]), mec=tuple(d["mec"]), corners=d["corners"], corner_weights=d["corner_weights"], smoothed=d["smoothed"],
-        key_points=d["key_points"], source=source, label=label)
+        key_points=d["key_points"], noise_px=d.get("noise_px", 0.0), source=source, label=label)
 
 
 def _outline_of(g) -> tuple:

@@ -13,7 +13,7 @@ import numpy as np
 
 __all__ = [
     "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle", "rectangle_with_corners",
-    "rasterize", "example_grains", "GrainSpec", "random_specs", "aimed_specs",
+    "rasterize", "smooth_noise", "example_grains", "GrainSpec", "random_specs", "aimed_specs",
 ]
 
 
@@ -129,29 +129,58 @@ def rectangle_with_corners(hx: float = 1.0, hy: float = 0.5, radii=(0.1, 0.2, 0.
         qx, qy = np.abs(u) - (hx - r), np.abs(v) - (hy - r)
         return np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0) - r
 
-    def sdf(x, y):  # not a true distance, but its sign is exact: the union of the quadrants
+    def sdf(x, y):
+        # each quadrant of the shape is that quadrant of the box with all corners of its own
+        # radius, so the value there is that box's distance: exact in sign, and a distance
+        # near the boundary (the rounded quadrants meet on flat sides, where the boxes agree)
         u, v = c * x + s * y, -s * x + c * y
-        out = np.full(np.shape(u), np.inf)
-        for r, (sx, sy) in zip(radii, signs):
-            # each quadrant closed, so that the pieces meet along the axes
-            piece = np.maximum(np.maximum(rounded_box(u, v, r), -sx * u - 1e-12), -sy * v - 1e-12)
-            out = np.minimum(out, piece)
-        return out
+        q = np.where(u >= 0, np.where(v >= 0, 0, 3), np.where(v >= 0, 1, 2))
+        return rounded_box(u, v, np.asarray(radii)[q])
 
     area = 4 * hx * hy - (1 - np.pi / 4) * sum(r * r for r in radii)
     return AnalyticShape("rectangle with corners " + "/".join(f"{r / hy:.2f}" for r in radii), sdf,
                          np.hypot(hx, hy), float(np.mean(radii)) / hy, hy / hx, hy, area)
 
 
+def smooth_noise(shape, corr_px: float, seed: int = 0) -> np.ndarray:
+    """A smooth Gaussian random field on a pixel grid of the given shape, of unit standard
+    deviation, with covariance exp(-r^2 / (2 corr_px^2)) (white noise blurred by a Gaussian of
+    sigma corr_px / sqrt(2)). Reproducible from ``seed``."""
+    import cv2
+
+    if not corr_px > 0:
+        raise ValueError(f"noise correlation length must be > 0 px, got {corr_px}")
+    rng = np.random.default_rng(seed)
+    pad = int(np.ceil(4 * corr_px))                          # keep the border's blur out of the field
+    w = rng.standard_normal((shape[0] + 2 * pad, shape[1] + 2 * pad))
+    g = cv2.GaussianBlur(w, (0, 0), corr_px / np.sqrt(2), borderType=cv2.BORDER_REFLECT)
+    g = g[pad:pad + shape[0], pad:pad + shape[1]]
+    return g / g.std()
+
+
 def rasterize(shape: AnalyticShape, diameter_px: float, margin: int = 4,
-              offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+              offset: tuple[float, float] = (0.0, 0.0), noise_px: float = 0.0,
+              noise_corr_px: float = 4.0, seed: int = 0) -> np.ndarray:
     """Binary uint8 image (1 = grain) of the shape scaled so its equal-area diameter is
     ``diameter_px``; a pixel is set when its centre is inside. ``offset`` shifts the shape by
-    a sub-pixel amount, so repeated rasterisations sample different pixel phases."""
+    a sub-pixel amount, so repeated rasterisations sample different pixel phases.
+
+    ``noise_px`` > 0 imitates segmentation noise: the boundary is displaced along its normal by
+    a smooth Gaussian random field (``smooth_noise``) of standard deviation ``noise_px`` pixels
+    and correlation length ``noise_corr_px``, seeded by ``seed``."""
+    if not noise_px >= 0:
+        raise ValueError(f"noise amplitude must be >= 0 px, got {noise_px}")
     k = diameter_px / (2 * np.sqrt(shape.area / np.pi))      # pixels per shape unit
-    half = int(np.ceil(shape.extent * k)) + margin
+    half = int(np.ceil(shape.extent * k)) + margin + int(np.ceil(4 * noise_px))
     idx = np.arange(-half, half + 1, dtype=float)
     x, y = np.meshgrid(idx - offset[0], idx - offset[1])
+    if noise_px > 0:
+        # the level set sdf + noise * |grad sdf| = 0 is the boundary moved by the noise along its
+        # normal whether or not the sdf is a true distance (the ellipse's is not)
+        f = shape.sdf(x / k, -y / k) * k
+        gy, gx = np.gradient(f)
+        g = smooth_noise(x.shape, noise_corr_px, seed)
+        return (f + noise_px * g * np.hypot(gx, gy) < 0).astype(np.uint8)
     img = np.zeros(x.shape, np.uint8)
     rows = max(1, 2_000_000 // x.shape[1])                   # bounded memory per block
     for r0 in range(0, x.shape[0], rows):

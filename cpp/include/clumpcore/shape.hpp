@@ -59,11 +59,36 @@ struct RoundnessParams {
   // resolved ones (when every corner is that small the factors cancel in the mean).
   // 0: no resolution weight. "curvature" only.
   double resolved_radius_px = 4.0;
+  // neighbouring corner circles that nearly coincide (centres within half the smaller radius,
+  // radii within 20 %) and whose arcs are at most corner_merge_gap times that radius apart are
+  // one corner cut in two by a dip in the curvature: merged, it counts once (< 0: never merged).
+  // A wider gap merges more pairs on real grains but makes R follow the rotation (0.5: rotation
+  // spread 0.047 on barton_creek's grains >= 200 px, 0.25: 0.040). "curvature" only.
+  double corner_merge_gap = 0.25;
   // Krumbein–Sloss S is taken on the smoothed outline (free of the pixel staircase) and
   // averages the bounding rectangles whose area exceeds the minimum by less than a strip this
   // many input pixels wide around it (weight exp(-excess / strip)), because pixel noise decides
   // between such near ties. 0: the smoothed outline's minimum-area rectangle alone.
   double sphericity_tie_px = 0.05;
+  // Segmentation noise. Real masks have boundaries displaced by 1-3 px of smooth noise, which
+  // fakes corners (curvature peaks) and disturbs the disc test. noise_px < 0 (default): the
+  // level is estimated on each outline: the robust spread of the outline about a local
+  // quadratic fit over noise_est_window_px pixels, the clean pixel staircase's own spread
+  // (noise_floor_px) taken out in quadrature. It reads about half the standard deviation of
+  // noise correlated over 4 px and less of smoother noise, which bends the curvature less.
+  // noise_px >= 0: that level, in input pixels (0: a clean mask, the 0.6.0 behaviour). A level
+  // sigma adds noise_tolerance·sigma pixels to pixel_tolerance in the disc test and the corner
+  // clearance, noise_fit_tolerance·sigma in the corner fits, and widens the curvature window by
+  // the factor (1 + noise_window·(sigma - noise_window_floor_px)) above that floor (real masks
+  // at 0.1-0.17 keep their window: a window that follows small levels makes R follow the
+  // rotation-dependent estimate). Values chosen on bench/bench_noise.py.
+  double noise_px = -1;
+  double noise_est_window_px = 48;
+  double noise_floor_px = 0.22;
+  double noise_tolerance = 8;
+  double noise_fit_tolerance = 4;
+  double noise_window = 8;
+  double noise_window_floor_px = 0.15;
   void check() const;
 };
 
@@ -97,6 +122,7 @@ struct Measurement {
   Polygon smoothed;          // smoothed outline in the input's coordinates
   std::vector<int> key_points;  // discretisation vertices (indices into smoothed)
   double scale = 1;          // standard units per input unit
+  double noise_px = 0;       // segmentation noise level used (estimated or given), input pixels
   int RL() const;
   int SL() const;
 };
