@@ -86,3 +86,23 @@ def test_tie_averaged_sphericity_of_a_rectangle_matches_its_closed_form():
     assert _core.tie_averaged_sphericity(rect, sigma) == pytest.approx(exact, rel=1e-9)
     # and the small-angle estimate of the bias, (1 - S²) · delta / (A · (L/W + W/L))
     assert exact - 0.25 == pytest.approx((1 - 0.25 ** 2) * delta / (L * W * (L / W + W / L)), rel=0.02)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_candidate_sphericity_limits(seed):
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(300, 2)) * [80, 50]
+    _, _, length, width, _ = _core.min_area_rect(pts)
+    assert _core.candidate_sphericity(pts, 0.0) == pytest.approx(width / length, rel=1e-12)
+    # a strip far narrower than any area difference: the minimum rectangle's basin alone, and
+    # within it the angle average, which tends to the minimum rectangle
+    assert _core.candidate_sphericity(pts, 1e-6) == pytest.approx(width / length, abs=1e-5)
+    with pytest.raises(ValueError, match="sigma"):
+        _core.candidate_sphericity(pts, -1.0)
+
+
+def test_candidate_sphericity_of_a_rectangle_is_its_one_basin_average():
+    # a rectangle has one local minimum per quarter turn: the candidate average is the angle
+    # average over that basin, whose closed form the test above checks
+    rect = np.array([[0, 0], [200.0, 0], [200, 50], [0, 50]])
+    assert _core.candidate_sphericity(rect, 0.05) == pytest.approx(_core.tie_averaged_sphericity(rect, 0.05), rel=1e-9)

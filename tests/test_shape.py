@@ -372,3 +372,27 @@ def test_phase_averaging_keeps_exact_answers():
     assert abs(four.R - one.R) < 0.02
     with pytest.raises(ValueError, match="phases"):
         cc.measure(g, phases=0)
+
+
+def test_sphericity_of_near_tied_rectangles_favours_the_minimum():
+    """Stretched rounded triangles (bench/bench_ties.py): where the second-best rectangle is
+    0.8-1.2 % larger the minimum wins (measured error <= 0.001); where the two are within
+    0.023 % (a tie no raster decides) the candidate weighting keeps nearer the exact minimum
+    than the angle weighting (measured 0.036 / 0.016 against 0.060 / 0.031)."""
+    import sys as _sys
+    _sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "bench"))
+    from bench_ties import exact_candidates, stretched_triangle
+
+    for deg, tie in ((0.0, False), (15.0, False), (7.5, True), (52.5, True)):
+        shp = stretched_triangle(0.25, np.radians(deg))
+        S0, gap = exact_candidates(shp)
+        assert (gap < 0.002) == tie, gap
+        g = cc.grains_from_mask(sy.rasterize(shp, 300, offset=(0.1, 0.1)) > 0).grains[0]
+        e_cand = abs(cc.measure(g).S - S0)
+        e_angle = abs(cc.measure(g, sphericity_ties="angle").S - S0)
+        if tie:
+            assert e_cand < 0.75 * e_angle, (deg, e_cand, e_angle)
+        else:
+            assert e_cand <= 0.005, (deg, e_cand)
+    with pytest.raises(ValueError, match="sphericity_ties"):
+        cc.measure(g, sphericity_ties="area")

@@ -71,6 +71,10 @@ void export_geometry(pyb::module_& m) {
         return tie_averaged_sphericity(convex_hull(to_polygon(a)), sigma);
       },
       pyb::arg("points"), pyb::arg("sigma"));
+  m.def(
+      "candidate_sphericity",
+      [](const Array& a, double sigma) { return candidate_sphericity(convex_hull(to_polygon(a)), sigma); },
+      pyb::arg("points"), pyb::arg("sigma"));
   m.def("min_enclosing_circle",
         [](const Array& a) { return to_tuple(min_enclosing_circle(to_polygon(a))); });
   m.def(

@@ -74,6 +74,7 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("resolved_radius_px", &RoundnessParams::resolved_radius_px)
       .def_readwrite("run_hysteresis", &RoundnessParams::run_hysteresis)
       .def_readwrite("sphericity_tie_px", &RoundnessParams::sphericity_tie_px)
+      .def_readwrite("sphericity_ties", &RoundnessParams::sphericity_ties)
       .def_readwrite("window_phases", &RoundnessParams::window_phases)
       .def_readwrite("window_spread", &RoundnessParams::window_spread)
       .def_readwrite("smoothing_phases", &RoundnessParams::smoothing_phases)

@@ -273,36 +273,26 @@ std::vector<CaliperPiece> caliper_pieces(const Polygon& hull) {
 
 }  // namespace
 
-double tie_averaged_sphericity(const Polygon& hull, double sigma) {
-  if (hull.size() < 3) throw InputError("hull has fewer than 3 vertices");
-  if (!(sigma >= 0) || !std::isfinite(sigma)) throw InputError("tie strip sigma must be finite and >= 0");
-  const std::vector<CaliperPiece> pieces = caliper_pieces(hull);
-  auto extents = [](const CaliperPiece& c, double t, double& a, double& b) {
-    const double co = std::cos(t), si = std::sin(t);
-    a = c.p.x() * co + c.p.y() * si;
-    b = -c.q.x() * si + c.q.y() * co;
-  };
-  // on a piece the area a·b is C + D·cos(2t + phi) without interior minimum (where it would
-  // lie, one side would be negative), so the minimum-area rectangle is at a piece end
-  double a_min = INFINITY, s_min = 1, len_min = 0, wid_min = 0;
-  for (const CaliperPiece& c : pieces)
-    for (double t : {c.t0, c.t1}) {
-      double a, b;
-      extents(c, t, a, b);
-      if (a * b < a_min) a_min = a * b, s_min = std::min(a, b) / std::max(a, b), len_min = a, wid_min = b;
-    }
-  if (!(a_min > 0)) return 1.0;
-  const double delta = sigma * 2 * (len_min + wid_min);
-  if (!(delta > 0) || !std::isfinite(delta)) return s_min;
+namespace {
+
+void piece_extents(const CaliperPiece& c, double t, double& a, double& b) {
+  const double co = std::cos(t), si = std::sin(t);
+  a = c.p.x() * co + c.p.y() * si;
+  b = -c.q.x() * si + c.q.y() * co;
+}
+
+// Adds to sw and sws the integrals over the piece of w = exp(-(A - ref) / delta) and of w times
+// width/length. The piece is split where width and length swap (a kink of width/length:
+// a - b = (p.x - q.y) cos t + (p.y + q.x) sin t vanishes at psi + pi/2 (mod pi), at most once
+// on a piece, which is shorter than pi/2), and each part integrated by 5-point Gauss–Legendre
+// on sub-pieces short enough for the weight to change by at most a factor e.
+void integrate_piece(const CaliperPiece& c, double ref, double delta, double& sw, double& sws) {
   static const double gx[5] = {0.0, -0.5384693101056831, 0.5384693101056831, -0.9061798459386640,
                                0.9061798459386640};
   static const double gw[5] = {0.5688888888888889, 0.4786286704993665, 0.4786286704993665,
                                0.2369268850561891, 0.2369268850561891};
-  double sw = 0, sws = 0;
-  // Gauss–Legendre on [lo, hi], where width/length is smooth (no a = b crossing inside)
-  auto integrate = [&](const CaliperPiece& c, double lo, double hi) {
-    // A = C + D cos(2t + phi) with |D| <= |p||q|/2, so |dA/dt| <= |A'(mid)| + |p||q|·len;
-    // sub-pieces of length delta/max|A'| change the weight by at most a factor e
+  auto integrate = [&](double lo, double hi) {
+    // A = C + D cos(2t + phi) with |D| <= |p||q|/2, so |dA/dt| <= |A'(mid)| + |p||q|·len
     const double len = hi - lo, tm = 0.5 * (lo + hi);
     const double co = std::cos(tm), si = std::sin(tm);
     const double am = c.p.x() * co + c.p.y() * si, bm = -c.q.x() * si + c.q.y() * co;
@@ -314,32 +304,141 @@ double tie_averaged_sphericity(const Polygon& hull, double sigma) {
       const double mid = lo + (j + 0.5) * h;
       for (int g = 0; g < 5; ++g) {
         double a, b;
-        extents(c, mid + 0.5 * h * gx[g], a, b);
-        const double w = 0.5 * h * gw[g] * std::exp(-(a * b - a_min) / delta);
+        piece_extents(c, mid + 0.5 * h * gx[g], a, b);
+        const double w = 0.5 * h * gw[g] * std::exp(-(a * b - ref) / delta);
         sw += w;
         sws += w * (a < b ? a / b : b / a);
       }
     }
   };
+  const double psi = std::atan2(c.p.y() + c.q.x(), c.p.x() - c.q.y());
+  double cut = NAN;
+  for (int k = -3; k <= 3; ++k) {
+    const double z = psi + M_PI / 2 + k * M_PI;
+    if (z > c.t0 && z < c.t1) cut = z;
+  }
+  if (std::isnan(cut)) {
+    integrate(c.t0, c.t1);
+  } else {
+    integrate(c.t0, cut);
+    integrate(cut, c.t1);
+  }
+}
+
+// the minimum-area rectangle over the pieces: on a piece the area a·b is C + D·cos(2t + phi)
+// without interior minimum (where it would lie, one side would be negative), so it is at a
+// piece end. Returns false for a degenerate hull.
+bool min_piece_rect(const std::vector<CaliperPiece>& pieces, double& a_min, double& s_min, double& perim) {
+  a_min = INFINITY, s_min = 1, perim = 0;
+  for (const CaliperPiece& c : pieces)
+    for (double t : {c.t0, c.t1}) {
+      double a, b;
+      piece_extents(c, t, a, b);
+      if (a * b < a_min) a_min = a * b, s_min = std::min(a, b) / std::max(a, b), perim = 2 * (a + b);
+    }
+  return a_min > 0;
+}
+
+}  // namespace
+
+double tie_averaged_sphericity(const Polygon& hull, double sigma) {
+  if (hull.size() < 3) throw InputError("hull has fewer than 3 vertices");
+  if (!(sigma >= 0) || !std::isfinite(sigma)) throw InputError("tie strip sigma must be finite and >= 0");
+  const std::vector<CaliperPiece> pieces = caliper_pieces(hull);
+  double a_min, s_min, perim;
+  if (!min_piece_rect(pieces, a_min, s_min, perim)) return 1.0;
+  const double delta = sigma * perim;
+  if (!(delta > 0) || !std::isfinite(delta)) return s_min;
+  double sw = 0, sws = 0;
   for (const CaliperPiece& c : pieces) {
     double a0, b0, a1, b1;
-    extents(c, c.t0, a0, b0);
-    extents(c, c.t1, a1, b1);
+    piece_extents(c, c.t0, a0, b0);
+    piece_extents(c, c.t1, a1, b1);
     if (std::min(a0 * b0, a1 * b1) - a_min > 36 * delta) continue;  // weight below e^-36
-    // a - b = (p.x - q.y) cos t + (p.y + q.x) sin t vanishes at psi + pi/2 (mod pi), at most
-    // once on a piece (pieces are shorter than pi/2): split there, where width/length has a kink
-    const double psi = std::atan2(c.p.y() + c.q.x(), c.p.x() - c.q.y());
-    double cut = NAN;
-    for (int k = -3; k <= 3; ++k) {
-      const double z = psi + M_PI / 2 + k * M_PI;
-      if (z > c.t0 && z < c.t1) cut = z;
+    integrate_piece(c, a_min, delta, sw, sws);
+  }
+  return sw > 0 ? sws / sw : s_min;
+}
+
+double candidate_sphericity(const Polygon& hull, double sigma) {
+  if (hull.size() < 3) throw InputError("hull has fewer than 3 vertices");
+  if (!(sigma >= 0) || !std::isfinite(sigma)) throw InputError("tie strip sigma must be finite and >= 0");
+  const std::vector<CaliperPiece> pieces = caliper_pieces(hull);
+  const int m = static_cast<int>(pieces.size());
+  double a_min, s_min, perim;
+  if (!min_piece_rect(pieces, a_min, s_min, perim)) return 1.0;
+  const double delta = sigma * perim;
+  if (!(delta > 0) || !std::isfinite(delta) || m < 1) return s_min;
+  auto area_at = [](const CaliperPiece& c, double t) {
+    double a, b;
+    piece_extents(c, t, a, b);
+    return a * b;
+  };
+  // the area at each piece start (a rotating-calipers event; the area is continuous across
+  // events) and the highest area inside each piece (the sinusoid's interior maximum, sampled)
+  constexpr int kSamples = 8;
+  std::vector<double> a0(m), top(m), first(m), last(m);
+  for (int k = 0; k < m; ++k) {
+    const CaliperPiece& c = pieces[k];
+    a0[k] = area_at(c, c.t0);
+    top[k] = std::max(a0[k], area_at(c, c.t1));
+    for (int j = 1; j < kSamples; ++j) {
+      const double v = area_at(c, c.t0 + (c.t1 - c.t0) * j / kSamples);
+      top[k] = std::max(top[k], v);
+      if (j == 1) first[k] = v;
+      if (j == kSamples - 1) last[k] = v;
     }
-    if (std::isnan(cut)) {
-      integrate(c, c.t0, c.t1);
-    } else {
-      integrate(c, c.t0, cut);
-      integrate(c, cut, c.t1);
+  }
+  // candidates: the local minima, events where the area rises into both neighbouring pieces
+  std::vector<int> mins;
+  for (int k = 0; k < m; ++k)
+    if (first[k] >= a0[k] && last[(k - 1 + m) % m] >= a0[k]) mins.push_back(k);
+  const int nm = static_cast<int>(mins.size());
+  if (nm == 0) return s_min;
+  // each candidate: the angle-weighted mean width/length over its own basin (a broad flat basin
+  // is averaged, however the rotation samples it), with weight exp(-(A - A_min) / strip) times
+  // 1 - exp(-prominence / strip), its prominence the climb over the lower of the two barriers
+  // to a lower minimum (the global minimum: unbounded). A pixel ripple in a basin makes a
+  // minimum of small prominence and next to no weight, and the weight changes continuously as
+  // a ripple grows, so a basin splitting in two does not make the average jump.
+  double sw = 0, sws = 0;
+  for (int i = 0; i < nm; ++i) {
+    const int k0 = mins[i];
+    double climb = INFINITY;
+    for (int dir : {1, -1}) {
+      double bar = a0[k0];
+      for (int step = 1; step <= m; ++step) {
+        const int k = ((k0 + dir * step) % m + m) % m;
+        bar = std::max(bar, top[dir > 0 ? (k - 1 + m) % m : k]);  // the piece crossed
+        if (k == k0) break;
+        if (a0[k] < a0[k0] || (a0[k] == a0[k0] && k < k0)) {  // a lower minimum (ties: lower index)
+          climb = std::min(climb, bar - a0[k0]);
+          break;
+        }
+      }
     }
+    const double w = std::exp(-(a0[k0] - a_min) / delta) * (std::isinf(climb) ? 1.0 : -std::expm1(-climb / delta));
+    if (!(w > 1e-16)) continue;
+    // its basin: the pieces reached from it, both ways, before the area rises kBasin strips
+    // above it (where the weight inside the basin is down to e^-kBasin)
+    constexpr double kBasin = 3;
+    const double thr = a0[k0] + kBasin * delta;
+    std::vector<char> in(m, 0);
+    for (int k = k0, step = 0; step < m; k = (k + 1) % m, ++step) {
+      in[k] = 1;
+      if (top[k] > thr) break;
+    }
+    for (int k = (k0 - 1 + m) % m, step = 0; step < m && !in[k]; k = (k - 1 + m) % m, ++step) {
+      in[k] = 1;
+      if (top[k] > thr) break;
+    }
+    double bw = 0, bws = 0;
+    for (int k = 0; k < m; ++k)
+      if (in[k]) integrate_piece(pieces[k], a0[k0], delta, bw, bws);
+    sw += w;
+    double a, b;
+    piece_extents(pieces[k0], pieces[k0].t0, a, b);
+    sws += w * (bw > 0 ? bws / bw : std::min(a, b) / std::max(a, b));
   }
   return sw > 0 ? sws / sw : s_min;
 }

@@ -30,6 +30,9 @@ void RoundnessParams::check() const {
   if (!(max_dev_px >= 0) || !std::isfinite(max_dev_px)) bad("max_dev_px", max_dev_px, "must be >= 0");
   if (phases < 1 || phases > 64) bad("phases", phases, "must be in [1, 64]");
   if (min_corner_points < 3) bad("min_corner_points", min_corner_points, "must be >= 3");
+  if (sphericity_ties != "candidates" && sphericity_ties != "angle")
+    throw InputError("roundness parameter sphericity_ties = '" + sphericity_ties +
+                     "' is invalid: must be 'candidates' or 'angle'");
   if (corner_method != "curvature" && corner_method != "chords")
     throw InputError("roundness parameter corner_method = '" + corner_method +
                      "' is invalid: must be 'curvature' or 'chords'");
@@ -827,7 +830,8 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm_in, Media
   for (size_t i = 0; i < s.size(); ++i) m.smoothed[i] = s[i] / m.scale + m.centroid;
   // Krumbein–Sloss on the smoothed outline, whose extents are free of the pixel staircase,
   // with near-tied rectangles averaged
-  m.S = tie_averaged_sphericity(convex_hull(m.smoothed), prm.sphericity_tie_px);
+  m.S = prm.sphericity_ties == "angle" ? tie_averaged_sphericity(convex_hull(m.smoothed), prm.sphericity_tie_px)
+                                       : candidate_sphericity(convex_hull(m.smoothed), prm.sphericity_tie_px);
   m.S_perimeter = M_PI * m.d / perimeter(m.smoothed);
   return m;
 }

@@ -32,7 +32,7 @@ _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_d
                 "curvature_window_px", "corner_split", "corner_level", "corner_softness",
                 "resolved_radius_px", "run_hysteresis", "sphericity_tie_px", "window_phases", "window_spread",
                 "smoothing_phases", "smoothing_spread", "noise_px", "noise_est_window_px", "noise_floor_px",
-                "noise_tolerance", "noise_fit_tolerance", "noise_window", "noise_window_floor_px", "corner_merge_gap")
+                "noise_tolerance", "noise_fit_tolerance", "noise_window", "noise_window_floor_px", "corner_merge_gap", "sphericity_ties")
 
 
 def params(**kw) -> RoundnessParams:
@@ -45,6 +45,8 @@ def params(**kw) -> RoundnessParams:
             if float(v) != int(v):
                 raise ValueError(f"roundness parameter {k} must be an integer, got {v!r}")
             v = int(v)
+        if k == "sphericity_ties" and not isinstance(v, str):
+            raise ValueError(f"roundness parameter sphericity_ties must be 'candidates' or 'angle', got {v!r}")
         if k == "corner_method" and not isinstance(v, str):
             raise ValueError(f"roundness parameter corner_method must be 'curvature' or 'chords', got {v!r}")
         try:

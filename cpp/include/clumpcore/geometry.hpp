@@ -75,6 +75,15 @@ Rect min_area_rect(const Polygon& hull);
 /// factor e. O(h log h + quadrature points). sigma = 0 gives the minimum rectangle's width/length.
 double tie_averaged_sphericity(const Polygon& hull, double sigma);
 
+/// Krumbein–Sloss width/length averaged over the candidate rectangles: the local minima of the
+/// rectangle area over the rotation angle (each at a rotating-calipers event), each weighted by
+/// exp(-(A - A_min) / (sigma · perimeter of the minimum rectangle)) and counted once however
+/// wide its basin in angle. Minima that a barrier lower than that strip separates are one
+/// candidate (the lower one): pixel ripples inside a basin do not multiply it. Unlike the
+/// angle-weighted average, a cusp minimum (a rectangle flush with a hull edge, narrow in angle)
+/// is not outweighed by a broad, slightly larger basin. sigma = 0 gives the minimum rectangle.
+double candidate_sphericity(const Polygon& hull, double sigma);
+
 /// Smallest enclosing circle (Welzl's algorithm, iterative, deterministic order).
 Circle min_enclosing_circle(const Polygon& pts);
 

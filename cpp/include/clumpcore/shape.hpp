@@ -70,6 +70,10 @@ struct RoundnessParams {
   // many input pixels wide around it (weight exp(-excess / strip)), because pixel noise decides
   // between such near ties. 0: the smoothed outline's minimum-area rectangle alone.
   double sphericity_tie_px = 0.05;
+  // how near ties are averaged: "candidates" (default): each local minimum of the area over the
+  // angle counts once (candidate_sphericity); "angle": weighted by its extent in angle
+  // (tie_averaged_sphericity, 0.6.0), which lets a broad basin outweigh a narrow lower one
+  std::string sphericity_ties = "candidates";
   // Segmentation noise. Real masks have boundaries displaced by 1-3 px of smooth noise, which
   // fakes corners (curvature peaks) and disturbs the disc test. noise_px < 0 (default): the
   // level is estimated on each outline: the robust spread of the outline about a local
