@@ -59,6 +59,27 @@ def time_mic(outlines, method, reps):
     return statistics.median(per)
 
 
+def tiny_section(reps):
+    """time of the slowest grain at 10-48 px (four shapes each): every pixel floor on the
+    windows spans most of such an outline"""
+    out = {}
+    for dpx in (10, 12, 16, 20, 24, 32, 48):
+        gs = [cc.grains_from_mask(sy.rasterize(s, dpx) > 0, min_area=4).grains[0]
+              for s in (sy.disc(), sy.rounded_polygon(3, 1, 0.2), sy.rounded_rectangle(1, 0.4, 0.1, angle=0.4),
+                        sy.rounded_polygon(6, 1, 0.15))]
+        per = []
+        for g in gs:
+            cc.measure(g)
+            ts = []
+            for _ in range(reps):
+                t = time.perf_counter()
+                cc.measure(g)
+                ts.append(time.perf_counter() - t)
+            per.append(statistics.median(ts))
+        out[dpx] = {"ms_slowest": 1e3 * max(per), "ms_median": 1e3 * statistics.median(per)}
+    return out
+
+
 def mic_section(outlines, reps):
     """the default MIC (branch and bound) against CGAL's segment Voronoi diagram, same outlines"""
     new, sdg = time_mic(outlines, "auto", reps), time_mic(outlines, "sdg", reps)
@@ -99,9 +120,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--peer", help="python with partimorph installed")
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--only", choices=["tiny"], help="just the tiny-grain timing section")
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "grains"))
     a = ap.parse_args()
+    if a.only == "tiny":
+        print(json.dumps({"version": cc.__version__, "tiny": tiny_section(a.reps)}, indent=1))
+        return
     res = {"machine_cores": os.cpu_count(), "sizes": {}, "mic": {}}
+    res["tiny"] = tiny_section(a.reps)
     for dpx in (64, 256, 1024):
         gs = grains_at(dpx) * (8 if dpx <= 256 else 2)
         t1 = time_batch(gs, 1, a.reps)

@@ -241,15 +241,16 @@ def test_resuming_after_the_sources_changed_is_refused(tmp_path):
     _grain_image(src / "b.png", [(synthetic.rounded_polygon(n, rc=0.3), 70) for n in (3, 4, 5, 6)])
     out = str(tmp_path / "lib.h5")
     with ThreadPoolExecutor(1) as ex:
+        # (70-px grains: min_d_px=0 files them although their R is below the reliable size)
         assert ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, _stop_after=1,
-                                  progress=False) is None                    # interrupted
+                                  progress=False, min_d_px=0) is None        # interrupted
         # the folder changes under the interrupted build: b.png now holds other grains
         _grain_image(src / "b.png", [(synthetic.rounded_polygon(n, rc=0.1), 70) for n in (3, 4, 5, 7)])
         with pytest.raises(ValueError, match="grains changed since the interrupted build.*remove that folder"):
-            ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, progress=False)
+            ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, progress=False, min_d_px=0)
         assert not os.path.exists(out + ".lock")                             # the refusal let go of it
         shutil.rmtree(out + ".parts")
-        lb = ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, progress=False)
+        lb = ClumpLibrary.build(out, sources=[str(src)], executor=ex, chunk=2, progress=False, min_d_px=0)
         assert len(lb) == 8
         lb.close()
 

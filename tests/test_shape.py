@@ -356,7 +356,7 @@ def test_real_grains_all_measure(grains_dir):
     """Every interior grain >= 2000 px in the shared masks measures without error."""
     for name in ("torrey_pines_mask.png", "torrey_pines_beach_mask.png", "barton_creek_mask.png"):
         gs = cc.read_grains(grains_dir / name, min_area=2000)
-        ms, errors = cc.measure_many(gs.grains)
+        ms, errors = cc.measure_many(gs.grains, warn_resolution=False)
         assert not errors, errors[:3]
         R = np.array([m.R for m in ms])
         assert np.isfinite(R).mean() > 0.95     # R undefined: no corner fitted

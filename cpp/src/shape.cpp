@@ -596,8 +596,12 @@ class CurvatureCorners {
     while (hi - lo > prm_.min_corner_points && std::isfinite(c.r) &&
            worst_residual(c, lo, hi) > prm_.fit_tolerance * c.r + fit_tol_) {
       const double ea = std::abs((pt(lo) - c.c).norm() - c.r), eb = std::abs((pt(hi - 1) - c.c).norm() - c.r);
-      (ea > eb) ? ++lo : --hi;
-      c = refine_circle(points(lo, hi), c);  // one point fewer: start from the last fit
+      // one point at a time, but on a run of more than 128 points (a tiny grain, whose pixel
+      // floors on the windows span most of its outline) 1/128 of it, so the peel costs
+      // O(n log n) fits instead of O(n^2)
+      const int step = std::min(1 + (hi - lo) / 128, hi - lo - prm_.min_corner_points);
+      (ea > eb) ? lo += step : hi -= step;
+      c = refine_circle(points(lo, hi), c);  // fewer points: start from the last fit
     }
     if (!std::isfinite(c.r) || !inside_(c.c)) return false;
     // the fitted arc must turn the way the outline does (centre on the inner side)

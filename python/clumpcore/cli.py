@@ -125,9 +125,14 @@ def cmd_measure(a) -> int:
     if a.plot:
         check_output_dir(a.plot, "--plot")
     gs = _read_inputs(a, "measure")
-    ms, errors = measure_many(gs.grains, _params_from_args(a), threads=a.threads)
+    ms, errors = measure_many(gs.grains, _params_from_args(a), threads=a.threads, warn_resolution=False)
     for i, src, lab, msg in errors:
         print(f"failed {os.path.basename(src)}#{lab}: {msg}", file=sys.stderr)
+    from .shape import resolution_warning
+
+    w = resolution_warning(ms)
+    if w:
+        print(f"warning: {w}", file=sys.stderr)
     good = [m for m in ms if m is not None]
     if not good:
         raise ValueError(f"none of the {len(gs.grains)} grains could be measured (see the failed lines above)")
@@ -325,7 +330,7 @@ def cmd_library(a) -> int:
         check_output_file(a.path, "library path")
         lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
                                  seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
-                                 edge_margin=a.edge_margin, pattern=a.glob,
+                                 edge_margin=a.edge_margin, pattern=a.glob, min_d_px=a.min_d_px,
                                  shape_check=a.shape_check,
                                  roundness=params(**_param_overrides(a)))
         rej = lib.rejected()
@@ -584,7 +589,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--ar", type=float, default=0.995)
     b.add_argument("--chunk", type=int, default=64)
     b.add_argument("--min-area", type=float, default=2000.0,
-                   help="real grains under this many pixels are left out (roundness unreliable below ~50 px)")
+                   help="real grains under this many pixels are left out")
+    b.add_argument("--min-d-px", dest="min_d_px", type=float, default=None,
+                   help="real grains smaller across (equal-area diameter) are left out, their roundness "
+                        "unreliable (default R_MIN_D_PX = 120; 0 keeps them)")
     b.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     _image_args(b)
     b.add_argument("--shape-check", action="store_true",

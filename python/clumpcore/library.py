@@ -23,6 +23,7 @@ from __future__ import annotations
 import datetime as _dt
 import hashlib
 import json
+import math
 import os
 import shutil
 from dataclasses import asdict, dataclass
@@ -262,13 +263,20 @@ def _load_part(path):
 
 
 def _items_from(sources, synthetic, seed, min_area, diameter_px, target=None, kind="auto",
-                edge_margin=EDGE_MARGIN, pattern=None):
-    """Deterministic work list: real grains (duplicates dropped) then synthetic recipes."""
+                edge_margin=EDGE_MARGIN, pattern=None, min_d_px=0.0):
+    """Deterministic work list: real grains (duplicates and grains under min_d_px dropped) then
+    synthetic recipes."""
     items, rejected, seen = [], [], {}
     if sources:
         gs = read_grains(sources, kind=kind, min_area=min_area, edge_margin=edge_margin, pattern=pattern)
         rejected.extend((s, int(lab), why) for s, lab, why in gs.skipped)
         for g in gs.grains:
+            d = 2 * math.sqrt(g.area_px / math.pi)
+            if d < min_d_px:
+                rejected.append((g.source, int(g.label),
+                                 f"roundness unreliable: d = {d:.0f} px is under the {min_d_px:g} px its R needs "
+                                 "(R_MIN_D_PX; min_d_px=0 files it anyway)"))
+                continue
             h = hashlib.sha1(np.round(g.outline - g.outline.min(0), 6).tobytes()).hexdigest()
             if h in seen:
                 rejected.append((g.source, int(g.label), f"duplicate of {seen[h]}"))
@@ -291,7 +299,7 @@ class ClumpLibrary:
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
               diameter_px: int = 112, roundness=None, targeted: int = 0, kind: str = "auto",
               shape_check: bool = False, edge_margin: int = EDGE_MARGIN, pattern: str | None = None,
-              _stop_after: int | None = None):
+              min_d_px: float | None = None, _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
 
@@ -313,7 +321,10 @@ class ClumpLibrary:
         ``make_clump``'s shape guard on every grain (its retries, and the clump's own R and S
         measured) and leave out the clumps that still miss their grain's R or S by more than its
         tolerance; off by default (the clump maker alone files every clump, about twice as fast).
-        Clumps stopped by the circle cap short of the target area ratio are always left out."""
+        Clumps stopped by the circle cap short of the target area ratio are always left out.
+        ``min_d_px`` (default ``shape.R_MIN_D_PX``, 120 px): real grains smaller across than
+        this are left out, their R unreliable (it reads high as small corners stop being
+        resolved); 0 files them. Synthetic grains are clean rasters, accurate at their size."""
         for name, v in (("synthetic", synthetic), ("targeted", targeted)):
             if not (isinstance(v, (int, np.integer)) and v >= 0):
                 raise ValueError(f"{name} must be a whole number >= 0, got {v!r}")
@@ -328,16 +339,20 @@ class ClumpLibrary:
         cp_d = {"target_ar": cp.target_ar, "max_dev": cp.max_dev, "max_circles": cp.max_circles, "grid": cp.grid}
         if shape_check:     # recorded only when on, so earlier builds' settings stamps still match
             cp_d["shape_check"] = True
+        if min_d_px is None:
+            from .shape import R_MIN_D_PX as min_d_px
+        if not (isinstance(min_d_px, (int, float)) and math.isfinite(min_d_px) and min_d_px >= 0):
+            raise ValueError(f"min_d_px must be >= 0, got {min_d_px!r}")
         items, pre_rej = _items_from(list(sources) if not isinstance(sources, (str, os.PathLike)) else [sources],
                                      synthetic, seed, min_area, diameter_px, kind=kind,
-                                     edge_margin=edge_margin, pattern=pattern)
+                                     edge_margin=edge_margin, pattern=pattern, min_d_px=float(min_d_px))
         if not items:
             raise ValueError("nothing to build: no readable grain in the sources and synthetic = 0")
         gen = {"roundness": rp_d, "clump": cp_d, "sources": [os.fspath(s) for s in (sources if not isinstance(sources, (str, os.PathLike)) else [sources])],
                "synthetic": int(synthetic), "seed": int(seed), "min_area": min_area, "diameter_px": diameter_px,
                "chunk": int(chunk), "targeted": int(targeted)}
         if sources:         # recorded where it applies, so synthetic-only stamps still match
-            gen["edge_margin"], gen["pattern"] = int(edge_margin), pattern
+            gen["edge_margin"], gen["pattern"], gen["min_d_px"] = int(edge_margin), pattern, float(min_d_px)
         parts = path + ".parts"
         lock = _BuildLock(path)          # a second build of the same path stops here, named
         try:

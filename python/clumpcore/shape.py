@@ -22,9 +22,17 @@ from . import _core
 from ._io import isatty
 from .image import Grain, grain_of_image
 
-__all__ = ["Measurement", "RoundnessParams", "measure", "measure_many", "params"]
+__all__ = ["Measurement", "RoundnessParams", "R_MIN_D_PX", "measure", "measure_many", "params"]
 
 RoundnessParams = _core.RoundnessParams
+
+# Roundness is taken as reliable from this equal-area diameter (input pixels) up. On real grains
+# R rises as the resolution falls, because small corners stop being resolved: downsampled from
+# >= 170 px, 22 real grains read mean R +0.028 at 120 px, +0.062 at 100, +0.074 at 86, +0.14 at
+# 43 and +0.26 at 22 px (0.7.0, bench/bench_resolution.py; S moves by <= 0.016). 120 px is the
+# smallest size tested whose mean bias is within 0.03. Clean synthetic shapes are accurate at
+# smaller sizes (bench_measure.py), so the flag speaks of real images.
+R_MIN_D_PX = 120.0
 
 _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_dev", "max_dev_px",
                 "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
@@ -97,6 +105,12 @@ class Measurement:
         return int(len(self.corners))
 
     @property
+    def R_reliable(self) -> bool:
+        """R is trusted: the grain is at least R_MIN_D_PX pixels across (equal-area diameter)
+        and R is defined. Below that, R reads high on real grains (see R_MIN_D_PX)."""
+        return bool(self.d >= R_MIN_D_PX and math.isfinite(self.R))
+
+    @property
     def RL(self):
         """Library roundness index round(100 R); None when R is undefined."""
         return None if math.isnan(self.R) else int(round(100 * self.R))
@@ -114,7 +128,7 @@ class Measurement:
             v = getattr(self, f.name)
             if isinstance(v, (float, int)) and f.name not in ("label",):
                 out[f.name] = v
-        out.update(RL=self.RL, SL=self.SL, n_corners=self.n_corners,
+        out.update(RL=self.RL, SL=self.SL, n_corners=self.n_corners, R_reliable=self.R_reliable,
                    cx=self.centroid[0], cy=self.centroid[1])
         if pixel_size_mm is not None:
             if not (isinstance(pixel_size_mm, (int, float)) and math.isfinite(pixel_size_mm) and pixel_size_mm > 0):
@@ -164,13 +178,24 @@ def measure(grain, p: RoundnessParams | None = None, **kw) -> Measurement:
     return _from_dict(_core.measure(outline, p), src, lab)
 
 
+def resolution_warning(ms) -> str | None:
+    """A one-line warning when most of the measured grains are below R_MIN_D_PX, else None."""
+    ms = [m for m in ms if m is not None]
+    low = sum(1 for m in ms if m.d < R_MIN_D_PX)
+    if len(ms) >= 5 and low > len(ms) / 2:
+        return (f"{low} of {len(ms)} grains are smaller than {R_MIN_D_PX:g} px across: their roundness reads "
+                f"high (+0.03 at 120 px to +0.26 at 22 px on real grains; R_reliable is False for them)")
+    return None
+
+
 def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
-                 progress: bool | None = None, chunk: int = 256, **kw):
+                 progress: bool | None = None, chunk: int = 256, warn_resolution: bool = True, **kw):
     """Measure many grains in C++ on ``threads`` threads (0: all cores).
 
     Returns ``(measurements, errors)``: ``measurements[i]`` is a Measurement or None, and
     ``errors`` lists ``(index, source, label, message)`` for the grains that failed. Results do
-    not depend on the thread count or chunk size.
+    not depend on the thread count or chunk size. When most grains are below R_MIN_D_PX a
+    ``UserWarning`` says so (``warn_resolution=False``: silent).
     """
     from tqdm.auto import tqdm
 
@@ -192,4 +217,10 @@ def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
                 out[i] = _from_dict(r, src, lab)
         bar.update(len(part))
     bar.close()
+    if warn_resolution:
+        w = resolution_warning(out)
+        if w:
+            import warnings
+
+            warnings.warn(w, stacklevel=2)
     return out, errors

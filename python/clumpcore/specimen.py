@@ -270,7 +270,7 @@ def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gau
     if not gs.grains:
         raise ValueError("no measurable grain in the input" + (
             f" ({len(gs.skipped)} skipped; first: {gs.skipped[0][2]})" if gs.skipped else ""))
-    ms, errors = measure_many(gs.grains, threads=threads, progress=progress)
+    ms, errors = measure_many(gs.grains, threads=threads, progress=progress, warn_resolution=False)
     good = [m for m in ms if m is not None]
     if len(good) < 3:
         raise ValueError(f"only {len(good)} grains could be measured; need at least 3 for a size curve")
@@ -295,7 +295,8 @@ def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gau
     dist = (ShapeDistribution.fit(R[ok], S[ok]) if shape == "gaussian"
             else ShapeDistribution.empirical(R[ok], S[ok]))
     report = {"grains_read": len(gs.grains), "skipped": len(gs.skipped), "failed": len(errors),
-              "measured": len(good), "R_undefined": int((~ok).sum()), "pixel_size_mm": pixel_size_mm,
+              "measured": len(good), "R_undefined": int((~ok).sum()),
+              "R_unreliable": int(sum(not m.R_reliable for m in good)), "pixel_size_mm": pixel_size_mm,
               "d_px_range": [float(d.min() / pixel_size_mm), float(d.max() / pixel_size_mm)],
               "d_mm_range": [float(d.min()), float(d.max())], "size_weighting": "area (d^2)",
               "psd": psd, "shape": shape, "R_mean": float(np.mean(R[ok])), "S_mean": float(np.mean(S[ok]))}
