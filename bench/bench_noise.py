@@ -29,6 +29,7 @@ from clumpcore import synthetic as sy
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_measure import SHAPES, UNEQUAL  # noqa: E402
+from _common import emit  # noqa: E402
 
 EXACT = [s for s in SHAPES if np.isfinite(s.R)] + UNEQUAL
 AMPLITUDES = (0.0, 0.5, 1.0, 2.0)
@@ -92,10 +93,7 @@ def main():
         n, o = r["default"], r["as_clean"]
         print(f"| {r['d_px']} | {r['noise_px']:g} | {r['corr_px']:g} | {r['estimated_noise_median']:.2f} | "
               f"{n['mean_abs']:.3f} / {n['max_abs']:.2f} | {o['mean_abs']:.3f} / {o['max_abs']:.2f} |", file=sys.stderr)
-    text = json.dumps(out, indent=1)
-    print(text)
-    if a.out:
-        a.out.write_text(text)
+    emit(out, a.out)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,9 @@ import numpy as np
 
 import clumpcore as cc
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import emit  # noqa: E402
+
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "grains"
 SIZES = (150, 120, 100, 86, 70, 60, 50, 43, 35, 30, 22)
 
@@ -96,10 +99,7 @@ def main():
     for r in rows:
         print(f"| {r['d_px']} | {r['grains']} | {r['R_bias_mean']:+.3f} | {r['R_bias_median']:+.3f} | {r['R_abs_p90']:.3f} | "
               f"{r['S_bias_mean']:+.3f} | {r['S_abs_p90']:.3f} |", file=sys.stderr)
-    text = json.dumps(out, indent=1)
-    print(text)
-    if a.out:
-        a.out.write_text(text)
+    emit(out, a.out)
     return 0
 
 

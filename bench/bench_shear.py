@@ -40,6 +40,7 @@ from clumpcore.shear import DirectShear, ShearConfig, run_test
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from regress import _steps_rate  # noqa: E402
+from _common import emit  # noqa: E402
 
 WORK = Path(__file__).resolve().parent / ".cache" / "shear"
 
@@ -243,10 +244,7 @@ def main() -> int:
         out["critical"] = critical_section(a.scale, a.library)
     if "extremes" in a.only:
         out["extremes"] = extremes_section(a.extreme_scale, a.library, a.work, progress)
-    text = json.dumps(out, indent=1)
-    print(text)
-    if a.out:
-        a.out.write_text(text)
+    emit(out, a.out)
     return 0
 
 

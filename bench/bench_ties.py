@@ -20,6 +20,9 @@ from pathlib import Path
 import numpy as np
 
 import clumpcore as cc
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import emit  # noqa: E402
 from clumpcore import synthetic as sy
 
 
@@ -89,10 +92,7 @@ def main():
         print(f"| {k} | {s['n']} | {s['candidates_mean_abs']:.4f} / {s['candidates_max_abs']:.3f} | "
               f"{s['angle_mean_abs']:.4f} / {s['angle_max_abs']:.3f} | {s['S_box_mean_abs']:.4f} / {s['S_box_max_abs']:.3f} |",
               file=sys.stderr)
-    text = json.dumps(out, indent=1)
-    print(text)
-    if a.out:
-        a.out.write_text(text)
+    emit(out, a.out)
 
 
 if __name__ == "__main__":
