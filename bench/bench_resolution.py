@@ -14,7 +14,6 @@ data folder is absent."""
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path

@@ -12,7 +12,6 @@ rectangles are a tie no raster decides, above it the minimum must win.
 
 Prints one JSON object and a markdown table on stderr."""
 import argparse
-import json
 import sys
 import time
 from pathlib import Path

@@ -67,7 +67,7 @@ def test_noisy_outlines_measure_close_to_the_exact_roundness():
 
 def test_clean_outlines_keep_their_accuracy():
     for d in (200, 300):
-        e, nz = errors(noisy_grains(0.0, 4.0, d, [0, 1]))
+        e, _ = errors(noisy_grains(0.0, 4.0, d, [0, 1]))
         assert np.abs(e).max() <= 0.03, (d, e)
 
 

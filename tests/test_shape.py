@@ -379,8 +379,10 @@ def test_sphericity_of_near_tied_rectangles_favours_the_minimum():
     0.8-1.2 % larger the minimum wins (measured error <= 0.001); where the two are within
     0.023 % (a tie no raster decides) the candidate weighting keeps nearer the exact minimum
     than the angle weighting (measured 0.036 / 0.016 against 0.060 / 0.031)."""
-    import sys as _sys
-    _sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "bench"))
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
     from bench_ties import exact_candidates, stretched_triangle
 
     for deg, tie in ((0.0, False), (15.0, False), (7.5, True), (52.5, True)):

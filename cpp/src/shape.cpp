@@ -547,8 +547,8 @@ class CurvatureCorners {
   }
 
   // Neighbouring corners whose circles nearly coincide (centres within half the smaller radius,
-  // radii within 20 %, arcs at most corner_merge_gap radii apart) are one corner that a dip in the curvature cut in two: counted twice,
-  // it would weigh double in the mean. They become one corner: the mean of the two circles
+  // radii within 20 %, arcs at most corner_merge_gap radii apart) are one corner that a dip in
+  // the curvature cut in two: counted twice, it would weigh double in the mean. They become one corner: the mean of the two circles
   // weighted by their arcs' lengths (a circle refitted over both arcs would take in the flatter
   // stretch between them), over both arcs, with the larger of the two weights.
   void merge_coincident(std::vector<Corner>& cs) const {
@@ -687,8 +687,8 @@ std::vector<Corner> chord_corners(const Polygon& s, double r_ins, const Roundnes
 // Segmentation noise of an outline resampled at unit spacing (standard units; `scale` standard
 // units per input pixel), in input pixels: the robust spread (1.4826 × median absolute value)
 // of its normal residuals about a local quadratic fit over `window_px` pixels, less the
-// spread `floor_px` a clean pixel staircase has at any orientation. Corners sharper than the window
-// leave large residuals on a few points, which the median ignores.
+// spread `floor_px` a clean pixel staircase has at any orientation. Corners sharper than the
+// window leave large residuals on a few points, which the median ignores.
 double estimate_noise_px(const Polygon& r, double scale, double window_px, double floor_px) {
   const int n = static_cast<int>(r.size());
   // at most an eighth of the perimeter: on a small grain a longer window spans its corners

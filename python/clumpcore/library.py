@@ -34,7 +34,7 @@ from . import _core
 from ._io import atomic_h5, atomic_output, isatty
 from .clump import DEFAULT_AR, clump_params
 from .image import EDGE_MARGIN, read_grains
-from .shape import params as _rparams, params_dict as _rparams_dict
+from .shape import R_MIN_D_PX, params as _rparams, params_dict as _rparams_dict
 from .synthetic import GrainSpec, random_specs
 
 __all__ = ["ClumpLibrary", "LibraryClump", "FORMAT", "FORMAT_VERSION", "key_of"]
@@ -340,7 +340,7 @@ class ClumpLibrary:
         if shape_check:     # recorded only when on, so earlier builds' settings stamps still match
             cp_d["shape_check"] = True
         if min_d_px is None:
-            from .shape import R_MIN_D_PX as min_d_px
+            min_d_px = R_MIN_D_PX
         if not (isinstance(min_d_px, (int, float)) and math.isfinite(min_d_px) and min_d_px >= 0):
             raise ValueError(f"min_d_px must be >= 0, got {min_d_px!r}")
         items, pre_rej = _items_from(list(sources) if not isinstance(sources, (str, os.PathLike)) else [sources],

@@ -123,7 +123,6 @@ def rectangle_with_corners(hx: float = 1.0, hy: float = 0.5, radii=(0.1, 0.2, 0.
     if len(radii) != 4 or not all(0 <= r <= hy for r in radii):
         raise ValueError(f"radii must be 4 values in [0, hy = {hy}], got {radii}")
     c, s = np.cos(angle), np.sin(angle)
-    signs = ((1, 1), (-1, 1), (-1, -1), (1, -1))
 
     def rounded_box(u, v, r):  # distance to the rectangle with every corner of radius r
         qx, qy = np.abs(u) - (hx - r), np.abs(v) - (hy - r)

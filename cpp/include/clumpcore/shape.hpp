@@ -76,10 +76,11 @@ struct RoundnessParams {
   std::string sphericity_ties = "candidates";
   // Segmentation noise. Real masks have boundaries displaced by 1-3 px of smooth noise, which
   // fakes corners (curvature peaks) and disturbs the disc test. noise_px < 0 (default): the
-  // level is estimated on each outline: the robust spread of the outline about a local
-  // quadratic fit over noise_est_window_px pixels, the clean pixel staircase's own spread
-  // (noise_floor_px) taken out in quadrature. It reads about half the standard deviation of
-  // noise correlated over 4 px and less of smoother noise, which bends the curvature less.
+  // level is estimated on each outline: the robust spread of the lightly smoothed outline (the
+  // staircase smoothed away) about a local quadratic fit over noise_est_window_px pixels, less
+  // noise_floor_px (what a clean raster shows at any orientation: clean rasters read 0). It
+  // reads about a third of the standard deviation of noise correlated over 4 px and less of
+  // smoother noise, which bends the curvature less.
   // noise_px >= 0: that level, in input pixels (0: a clean mask, the 0.6.0 behaviour). A level
   // sigma adds noise_tolerance·sigma pixels to pixel_tolerance in the disc test and the corner
   // clearance, noise_fit_tolerance·sigma in the corner fits, and widens the curvature window by
