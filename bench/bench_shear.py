@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import sys
 import time
@@ -206,12 +207,16 @@ def main() -> int:
     ap.add_argument("--out", type=Path, help="write the JSON here too")
     a = ap.parse_args()
     progress = sys.stderr.isatty()
+    if not progress:   # a log line per checkpoint instead of the bars
+        logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s", stream=sys.stderr)
     out = {"version": cc.__version__, "date": time.strftime("%Y-%m-%d"), "cpus": os.cpu_count()}
     if a.quick:
         out["quick"] = [one("quick_gb", ShearConfig(preset="GB", scale=0.12), a.work, None, progress)]
         a.only = []
     if "scales" in a.only:
-        out["scales"] = [one(f"scale{s:g}", ShearConfig(scale=s), a.work, a.library, progress) for s in a.scales]
+        # more checkpoints in the longer shears (they do not change the test)
+        out["scales"] = [one(f"scale{s:g}", ShearConfig(scale=s, checkpoints=max(10, round(40 * s))),
+                             a.work, a.library, progress) for s in a.scales]
     if "states" in a.only:
         out["states"] = [one(f"{st}_s{a.scale:g}_seed{sd}", ShearConfig(scale=a.scale, state=st, seed=sd),
                              a.work, a.library, progress)

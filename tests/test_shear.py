@@ -170,6 +170,79 @@ def test_a_killed_shear_resumes_bit_identically(consolidated, tmp_path):
     assert np.array_equal(again.curves["T_N"], ref.curves["T_N"])
 
 
+def test_a_killed_preparation_resumes_bit_identically(consolidated, tmp_path):
+    # killed inside the rain (a hard kill right after an in-stage checkpoint) and inside the
+    # consolidation, resumed from the files each time: the consolidated state is the fixture's
+    cfg = disc_cfg(prep_checkpoint_steps=4000)
+    spec, psd = make_shear_specimen(cfg)
+    ds = DirectShear(spec, cfg, out=str(tmp_path), progress=False, psd=psd)
+    orig = DirectShear._checkpoint
+    seen = []
+
+    def dying(self, name):
+        orig(self, name)
+        seen.append(name)
+        if name in ("rain", "consolidate") and seen.count(name) == 2:
+            raise KeyboardInterrupt
+
+    DirectShear._checkpoint = dying
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            ds.prepare()
+        again = DirectShear.resume(str(tmp_path), progress=False)
+        assert again.stage == "raining" and again.info["taken_rain"] == 8000
+        with pytest.raises(KeyboardInterrupt):
+            again.run()
+        again = DirectShear.resume(str(tmp_path), progress=False)
+        assert again.stage == "consolidating" and again.info["taken_consolidate"] == 8000
+    finally:
+        DirectShear._checkpoint = orig
+    again.consolidate()
+    ref = load(consolidated)
+    assert again.world.state_hash() == ref.world.state_hash()
+    assert again.info["steps_prepare"] == ref.info["steps_prepare"]
+    assert again.info["n_consolidated"] == ref.info["n_consolidated"]
+    # the finished stages superseded their in-stage checkpoints
+    names = sorted(os.listdir(tmp_path / "checkpoints"))
+    assert names == ["consolidated.h5", "prepared.h5"]
+    assert again.info["wall_s_prepare"] > 0 and again.info["cpu_s_consolidate"] > 0
+
+
+def test_sigterm_stops_at_a_chunk_end_and_resumes_bit_identically(sheared, consolidated, tmp_path):
+    import signal
+
+    from clumpcore.shear import TestStopped, stop_on_signals
+
+    run = load(consolidated)
+    run.out = str(tmp_path)
+    calls = {"n": 0}
+    orig = DirectShear._step
+
+    def step(self, k):
+        orig(self, k)
+        calls["n"] += 1
+        if calls["n"] == 3:          # inside the first checkpoint interval, not at its end
+            signal.raise_signal(signal.SIGTERM)
+
+    DirectShear._step = step
+    try:
+        with stop_on_signals(), pytest.raises(TestStopped, match="SIGTERM.*resume"):
+            run.shear()
+    finally:
+        DirectShear._step = orig
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL   # the handler is gone again
+    again = DirectShear.resume(str(tmp_path), progress=False)
+    assert again.stage == "shearing"
+    done, total, every = (again.world.steps_done - again.info["shear_start_step"],
+                          again.info["shear_steps_total"], again.info["record_every"])
+    per_ckpt = every * math.ceil(total / every / again.cfg.checkpoints)
+    assert 0 < done < total and done % per_ckpt != 0      # stopped between two checkpoints
+    again.run()
+    ref = sheared["frictional"]
+    assert again.world.state_hash() == ref.world.state_hash()
+    assert again.result.phi_p == ref.result.phi_p and again.result.band_mm == ref.result.band_mm
+
+
 def test_checkpoints_refuse_damage_and_other_versions(consolidated, tmp_path):
     src = os.path.join(consolidated, "checkpoints", "consolidated.h5")
     with open(src, "rb") as f:

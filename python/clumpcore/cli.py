@@ -504,7 +504,8 @@ def cmd_shear(a) -> int:
         kw = dict(preset=a.preset, state=a.state, scale=a.scale, sigma_kpa=a.sigma_kpa, inertial=a.inertial,
                   seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads)
         for name in ("d_cut_mm", "safety", "wall_safety", "friction_shear", "friction_wall",
-                     "friction_side", "friction_consolidate", "samples", "vtk_every"):
+                     "friction_side", "friction_consolidate", "samples", "vtk_every", "checkpoints",
+                     "prep_checkpoint_steps"):
             if getattr(a, name) is not None:
                 kw[name] = getattr(a, name)
         cfg = ShearConfig(**kw)
@@ -669,6 +670,9 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--samples", type=int, help="recorder samples over the shear")
     sh.add_argument("--vtk-every", dest="vtk_every", type=int,
                     help="write VTK snapshots (DIR/vtk/shear.pvd, for ParaView) every so many steps")
+    sh.add_argument("--checkpoints", type=int, help="checkpoints during the shear (default 10)")
+    sh.add_argument("--prep-checkpoint-steps", dest="prep_checkpoint_steps", type=int,
+                    help="checkpoint raining and consolidation every so many steps (default 100000; 0: none)")
     sh.add_argument("--threads", type=int, default=0, help="0: all cores")
     sh.add_argument("--out", required=True)
     sh.add_argument("--resume", action="store_true", help="continue the test in --out from its newest checkpoint")
@@ -719,6 +723,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"clumpcore {a.cmd}: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:
+        from .shear import TestStopped
+
+        if not isinstance(e, TestStopped):
+            raise
+        print(f"clumpcore {a.cmd}: {e}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

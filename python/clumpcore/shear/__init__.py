@@ -3,9 +3,10 @@
 (``analysis``). Start with ``run_test`` or ``DirectShear``."""
 from .analysis import Peak, moving_average, peak
 from .apparatus import ShearBox, add_cap, build_box, escaped, porosity
-from .protocol import STAGES, DirectShear, ShearConfig, ShearResult, shear_velocity
+from .protocol import STAGES, DirectShear, ShearConfig, ShearResult, TestStopped, shear_velocity, stop_on_signals
 from .run import default_library_path, make_shear_specimen, run_test
 
 __all__ = ["Peak", "moving_average", "peak", "ShearBox", "add_cap", "build_box", "escaped", "porosity",
-           "STAGES", "DirectShear", "ShearConfig", "ShearResult", "shear_velocity",
+           "STAGES", "DirectShear", "ShearConfig", "ShearResult", "TestStopped", "shear_velocity",
+           "stop_on_signals",
            "default_library_path", "make_shear_specimen", "run_test"]

@@ -6,9 +6,13 @@ so a killed run resumes where it was and ends bit-identical to an uninterrupted 
 """
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import math
 import os
+import signal
+import threading
 import time
 from dataclasses import asdict, dataclass, field, fields
 
@@ -19,10 +23,48 @@ from .._io import atomic_output, isatty, json_default as _json_default
 from .analysis import peak
 from .apparatus import ShearBox, add_cap, build_box, escaped, porosity
 
-__all__ = ["ShearConfig", "ShearResult", "DirectShear", "STAGES", "shear_velocity"]
+__all__ = ["ShearConfig", "ShearResult", "DirectShear", "STAGES", "shear_velocity", "TestStopped",
+           "stop_on_signals"]
 
 STAGES = ("prepared", "consolidated", "sheared")
+# checkpoint files, newest stage first: a stage's end, then the one written inside it
+_CHECKPOINTS = ("sheared", "shear", "consolidated", "consolidate", "prepared", "rain")
 _G = 9.81
+log = logging.getLogger("clumpcore.shear")
+_STOP = {"signal": None}
+
+
+class TestStopped(Exception):
+    """A test stopped on request (SIGTERM, or the first Ctrl-C) at a chunk's end, after writing
+    its checkpoint: ``--resume`` continues it bit-identically."""
+
+    __test__ = False     # not a pytest class
+
+
+@contextlib.contextmanager
+def stop_on_signals(signals=(signal.SIGTERM, signal.SIGINT)):
+    """While inside, SIGTERM or a first Ctrl-C asks a running test to stop at the end of its
+    current chunk (a checkpoint is written, then ``TestStopped`` is raised); a second Ctrl-C
+    interrupts at once. Outside the main thread it does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        if _STOP["signal"] is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        _STOP["signal"] = signal.Signals(signum).name
+        log.warning("%s: stopping at the end of this chunk (a checkpoint is written; --resume continues)",
+                    _STOP["signal"])
+
+    old = {s: signal.signal(s, handler) for s in signals}
+    _STOP["signal"] = None
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        _STOP["signal"] = None
 
 
 @dataclass
@@ -65,6 +107,7 @@ class ShearConfig:
     eq_window: int = 5                   # ... over this many consecutive checks
     check_steps: int = 2000              # steps between equilibrium checks
     max_prep_steps: int = 20_000_000     # per preparation stage
+    prep_checkpoint_steps: int = 100_000  # checkpoints inside raining and consolidation, every so many steps (0: none)
     samples: int = 500                   # recorder samples over the shear
     window_fraction: float = 0.01        # smoothing window for the peak: this x the box length
     checkpoints: int = 10                # checkpoints during the shear
@@ -115,6 +158,9 @@ class ShearConfig:
         for name in ("eq_window", "check_steps", "samples", "checkpoints", "max_prep_steps"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not (isinstance(self.prep_checkpoint_steps, int) and self.prep_checkpoint_steps >= 0):
+            raise ValueError(f"prep_checkpoint_steps must be an integer >= 0 (0: none), "
+                             f"got {self.prep_checkpoint_steps!r}")
         if self.threads < 0:
             raise ValueError(f"threads must be >= 0 (0: all cores), got {self.threads}")
 
@@ -215,10 +261,17 @@ class DirectShear:
     # ---- stages ---------------------------------------------------------------------------------
     def prepare(self) -> None:
         """Place the clumps above one another in the box (random orientation, seeded), rain
-        them under ``rain_gravity`` × g until they rest."""
-        t0 = time.perf_counter()
+        them under ``rain_gravity`` × g until they rest (checkpoints every
+        ``prep_checkpoint_steps`` while raining)."""
+        t0, c0 = time.perf_counter(), time.process_time()
         self.build_world()
-        self._rain(t0)
+        self.info.update(wall_s_prepare=time.perf_counter() - t0, cpu_s_prepare=time.process_time() - c0,
+                         taken_rain=0, rain_peak_ke=0.0)
+        p = self.world.params
+        p.gravity, p.local_damping = (0.0, -_G * self.cfg.rain_gravity), self.cfg.rain_damping
+        self.world.params = p
+        self.stage = "raining"
+        self._rain()
 
     def build_world(self) -> dem.World:
         """The world of the placed specimen in the box, before raining (``self.world``)."""
@@ -259,66 +312,73 @@ class DirectShear:
                          specimen_info=spec.info)
         return w
 
-    def _rain(self, t0: float) -> None:
+    def _rain(self) -> None:
+        """Rain (or go on raining, after a resume) until the fall's kinetic energy has come and
+        gone and nothing still flies."""
         c, w = self.cfg, self.world
         H = c.box[1]
-        top = self.box.top
-        # rain: under rain_gravity x g until the kinetic energy is a small part of the pile's
-        # potential energy scale
-        p = w.params
-        p.gravity, p.local_damping = (0.0, -_G * c.rain_gravity), c.rain_damping
-        w.params = p
+        # the pile's potential energy scale under the raining gravity
         scale = float(w.masses.sum()) * _G * c.rain_gravity * 0.5 * H
-        peak_ke = [0.0]
-
         v_impact = math.sqrt(2 * _G * c.rain_gravity * H)
 
-        def landed():   # the fall's kinetic energy has come and gone, and nothing still flies
+        def landed():
             ke = w.kinetic_energy()
-            peak_ke[0] = max(peak_ke[0], ke)
-            if not (peak_ke[0] > 10 * c.rain_energy * scale and ke < c.rain_energy * scale):
+            self.info["rain_peak_ke"] = max(self.info["rain_peak_ke"], ke)
+            if not (self.info["rain_peak_ke"] > 10 * c.rain_energy * scale and ke < c.rain_energy * scale):
                 return False
             v = w.velocities
             return float(np.max(np.hypot(v[:, 0], v[:, 1]))) < 0.02 * v_impact
 
-        steps = self._until(landed, "rain")
+        def state():
+            v = w.velocities
+            return (f"KE {w.kinetic_energy() / (c.rain_energy * scale):.3g} x the end level, fastest body "
+                    f"{float(np.max(np.hypot(v[:, 0], v[:, 1]))) / (0.02 * v_impact):.3g} x its limit")
+
+        steps = self._until(landed, "rain", "prepare", state)
+        p = w.params
         p.gravity = (0.0, -_G)
         w.params = p
-        self._check_escapes(0.0, top)
+        self._check_escapes(0.0, self.box.top)
         self.info["steps_prepare"] = steps
-        self.info["wall_s_prepare"] = time.perf_counter() - t0
         self.stage = "prepared"
         self._checkpoint("prepared")
 
     def consolidate(self) -> None:
         """Add the cap just above the specimen and servo it to σn with the state's friction
         until equilibrium: unbalanced ratio < eq_ratio and the cap stress (mean over each check
-        interval) within eq_stress_tol of σn, for eq_window consecutive checks."""
+        interval) within eq_stress_tol of σn, for eq_window consecutive checks (checkpoints
+        every ``prep_checkpoint_steps``; after a resume it goes on where it was)."""
         c, w, box = self.cfg, self.world, self.box
-        t0 = time.perf_counter()
         sigma = c.sigma_kpa * 1e3
-        y = float(np.max(w.pebble_positions[:, 1] + w.pebble_radii)) + 0.02 * self.info["d50_mm"] * 1e-3
-        add_cap(w, box, y, sigma, alpha=c.cap_alpha, vmax=c.cap_vmax, ki=c.cap_ki)
-        p = w.params
-        p.local_damping, p.guard = c.prep_damping, c.guard
-        w.params = p
-        w.record_every = c.check_steps
-        hold = [0]
+        if self.stage == "prepared":
+            t0, c0 = time.perf_counter(), time.process_time()
+            y = float(np.max(w.pebble_positions[:, 1] + w.pebble_radii)) + 0.02 * self.info["d50_mm"] * 1e-3
+            add_cap(w, box, y, sigma, alpha=c.cap_alpha, vmax=c.cap_vmax, ki=c.cap_ki)
+            p = w.params
+            p.local_damping, p.guard = c.prep_damping, c.guard
+            w.params = p
+            w.record_every = c.check_steps
+            self.info.update(wall_s_consolidate=time.perf_counter() - t0, cpu_s_consolidate=time.process_time() - c0,
+                             taken_consolidate=0, consolidate_hold=0)
+            self.stage = "consolidating"
+
+        def stress():
+            return w.record()["wall_mean"][-1, box.cap, 1] / (box.length * w.params.thickness)
 
         def done():
-            h = w.record()
-            s = h["wall_mean"][-1, box.cap, 1] / (box.length * w.params.thickness)
-            ok = w.unbalanced_ratio() < c.eq_ratio and abs(s - sigma) <= c.eq_stress_tol * sigma
-            hold[0] = hold[0] + 1 if ok else 0
-            return hold[0] >= c.eq_window
+            ok = w.unbalanced_ratio() < c.eq_ratio and abs(stress() - sigma) <= c.eq_stress_tol * sigma
+            self.info["consolidate_hold"] = self.info["consolidate_hold"] + 1 if ok else 0
+            return self.info["consolidate_hold"] >= c.eq_window
 
-        steps = self._until(done, "consolidate", chunk=c.check_steps)
+        def state():
+            return f"unbalanced ratio {w.unbalanced_ratio():.3g}, cap stress {stress() / sigma:.4f} sigma"
+
+        steps = self._until(done, "consolidate", "consolidate", state)
         w.clear_record()
         y_cap = float(w.wall_points()[box.cap, 1])
         self._check_escapes(0.0, y_cap)
         n = porosity(self.areas, w.positions, 0.0, box.length, 0.0, y_cap)
         self.info.update(n_consolidated=n, height_mm=y_cap * 1e3, steps_consolidate=steps,
-                         wall_s_consolidate=time.perf_counter() - t0,
                          cap_stress_consolidated=float(w.servo_stress()[0]),
                          unbalanced_consolidated=float(w.unbalanced_ratio()),
                          coordination_consolidated=float(w.coordination()),
@@ -369,16 +429,18 @@ class DirectShear:
             from tqdm.auto import tqdm
             bar = tqdm(total=total, initial=w.steps_done - start, desc="shear", unit="step", unit_scale=True)
         try:
+            last = per_ckpt * ((total - 1) // per_ckpt)     # the start of the last interval
             while w.steps_done - start < total:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 done = w.steps_done - start
                 n = min(per_ckpt - done % per_ckpt, total - done)
-                last_band = total - done <= per_ckpt and self.info.get("band_mark") is None
-                if last_band:   # positions at the start of the last interval: the band profile
+                if done >= last and self.info.get("band_mark") is None:
+                    # positions at the start of the last interval: the band profile
                     self._band_pos = w.positions[:, :2].copy()
                     self.info["band_mark"] = int(w.steps_done)
                 self._run_chunks(n, bar)
                 self.info["wall_s_shear"] += time.perf_counter() - t0
+                self.info["cpu_s_shear"] = self.info.get("cpu_s_shear", 0.0) + time.process_time() - c0
                 g = self._guard_stats("shear")
                 self.info["guard_bodies_shear_max"] = max(self.info.get("guard_bodies_shear_max", 0),
                                                           g["guard_bodies_shear"])
@@ -387,6 +449,8 @@ class DirectShear:
                 self._check_escapes(ux, float(w.wall_points()[box.cap, 1]))
                 if w.steps_done - start < total:
                     self._checkpoint("shear")
+                    log.info("shear: %d of %d steps, %.0f s", w.steps_done - start, total, self.info["wall_s_shear"])
+                    self._stopped_here("shear")
         finally:
             if bar is not None:
                 bar.close()
@@ -400,7 +464,9 @@ class DirectShear:
         """Every stage not yet done."""
         if self.stage == "new":
             self.prepare()
-        if self.stage == "prepared":
+        if self.stage == "raining":
+            self._rain()
+        if self.stage in ("prepared", "consolidating"):
             self.consolidate()
         if self.stage in ("consolidated", "shearing"):
             self.shear()
@@ -437,24 +503,35 @@ class DirectShear:
             done += k
             if bar is not None:
                 bar.update(k)
+            if _STOP["signal"] is not None:   # the caller checkpoints and stops
+                return
 
-    def _until(self, cond, desc: str, chunk: int | None = None) -> int:
-        """Step in chunks until cond() holds; a named error after max_prep_steps."""
+    def _until(self, cond, desc: str, stage: str, state=None) -> int:
+        """Step in chunks of check_steps until cond() holds; the step count, wall and CPU time
+        accumulate in ``info`` (taken_<desc>, wall_s_<stage>, cpu_s_<stage>), a checkpoint
+        <desc>.h5 is written every prep_checkpoint_steps and on a stop request; a named error
+        after max_prep_steps. ``state()`` describes the progress for the log."""
         c, w = self.cfg, self.world
-        chunk = chunk or c.check_steps
-        taken = 0
+        chunk = c.check_steps
+        key = f"taken_{desc}"
+        every = c.prep_checkpoint_steps
         bar = None
         if self.progress:
             from tqdm.auto import tqdm
-            bar = tqdm(total=None, desc=desc, unit="step", unit_scale=True)
+            bar = tqdm(total=None, desc=desc, unit="step", unit_scale=True, initial=self.info[key])
         try:
             while True:
+                t0, c0 = time.perf_counter(), time.process_time()
                 self._step(chunk)
-                taken += chunk
+                self.info[key] += chunk
+                taken = self.info[key]
                 if bar is not None:
                     bar.update(chunk)
                     bar.set_postfix(ratio=f"{w.unbalanced_ratio():.2g}")
-                if cond():
+                finished = cond()
+                self.info[f"wall_s_{stage}"] += time.perf_counter() - t0
+                self.info[f"cpu_s_{stage}"] += time.process_time() - c0
+                if finished:
                     return taken
                 if taken >= c.max_prep_steps:
                     err = dem.SimulationError(
@@ -462,9 +539,23 @@ class DirectShear:
                         f"{w.unbalanced_ratio():.3g}, servo stress {list(np.round(w.servo_stress(), 1))} Pa)")
                     err.body, err.step = -1, w.steps_done
                     raise err
+                due = every and taken // every > (taken - chunk) // every
+                if due or _STOP["signal"] is not None:
+                    self._checkpoint(desc)
+                    log.info("%s: %d steps, %.0f s%s", desc, taken, self.info[f"wall_s_{stage}"],
+                             f"; {state()}" if state is not None else "")
+                self._stopped_here(desc)
         finally:
             if bar is not None:
                 bar.close()
+
+    def _stopped_here(self, name: str) -> None:
+        """Raise TestStopped when a stop was asked for (the checkpoint is already written)."""
+        if _STOP["signal"] is None:
+            return
+        where = os.path.join(self.out, "checkpoints", f"{name}.h5") if self.out else "memory only (no out folder)"
+        raise TestStopped(f"stopped by {_STOP['signal']} at step {self.world.steps_done} ({self.stage}); "
+                          f"state saved in {where}: resume with --resume")
 
     def _guard_stats(self, stage: str) -> dict:
         """How many bodies the stability guard scales now (their inertia), and the largest factor."""
@@ -541,6 +632,7 @@ class DirectShear:
                    "dropped_fines_fraction": self.info["dropped_fines_fraction"],
                    "coordination_consolidated": self.info["coordination_consolidated"],
                    "guard": c.guard,
+                   "cpu_s": {k: self.info.get(f"cpu_s_{k}") for k in ("prepare", "consolidate", "shear")},
                    **{k: self.info.get(k) for k in ("guard_bodies_consolidated", "guard_max_consolidated",
                                                      "guard_bodies_shear_max", "guard_max_shear")}})
 
@@ -581,16 +673,17 @@ class DirectShear:
                  "box": {k: getattr(self.box, k) for k in ("length", "height", "top", "plate", "lower",
                                                           "upper", "bottom", "cap", "servo")}}
         self.world.save_checkpoint(os.path.join(d, f"{name}.h5"), attrs, arrays)
-        stale = os.path.join(d, "shear.h5")
-        if name == "sheared" and os.path.exists(stale):   # the finished shear supersedes it
+        inside = {"sheared": "shear", "consolidated": "consolidate", "prepared": "rain"}.get(name)
+        stale = os.path.join(d, f"{inside}.h5")
+        if inside and os.path.exists(stale):   # a finished stage supersedes its in-stage checkpoint
             os.unlink(stale)
 
     @classmethod
     def resume(cls, out: str, progress: bool | None = None) -> "DirectShear":
         """The test in ``out`` at its newest checkpoint (sheared > shear > consolidated >
-        prepared); a ValueError when there is none."""
+        consolidate > prepared > rain); a ValueError when there is none."""
         d = os.path.join(out, "checkpoints")
-        for name in ("sheared", "shear", "consolidated", "prepared"):
+        for name in _CHECKPOINTS:
             path = os.path.join(d, f"{name}.h5")
             if os.path.exists(path):
                 return cls.from_checkpoint(path, out, progress)

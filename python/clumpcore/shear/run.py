@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import sys
 
-from .protocol import DirectShear, ShearConfig, ShearResult
+from .protocol import DirectShear, ShearConfig, ShearResult, stop_on_signals
 
 
 def default_library_path() -> str:
@@ -77,7 +77,13 @@ def make_shear_specimen(cfg: ShearConfig, lib=None):
 def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: bool = False,
              progress: bool | None = None, stages: tuple = ("prepare", "consolidate", "shear")) -> DirectShear:
     """Run (or, with ``resume``, continue) a test; ``library``: a path, an open ClumpLibrary or
-    None for the default library. Returns the DirectShear (``.result``, ``.curves``)."""
+    None for the default library. Returns the DirectShear (``.result``, ``.curves``). SIGTERM or
+    a first Ctrl-C stops it at a chunk's end with a checkpoint (``TestStopped``)."""
+    with stop_on_signals():
+        return _run_test(cfg, out, library, resume, progress, stages)
+
+
+def _run_test(cfg, out, library, resume, progress, stages) -> DirectShear:
     if resume:
         if out is None:
             raise ValueError("resume needs the output folder of the run")
