@@ -592,12 +592,36 @@ def test_library_shape_check_and_corrupt_chunks(tmp_path):
     with ThreadPoolExecutor(1) as ex:
         # with the shape check every filed clump keeps its grain's R and S within the guard's
         # tolerances, or is left out with a reason naming both
-        lb = ClumpLibrary.build(out, synthetic=24, seed=4, executor=ex, shape_check=True, progress=False)
-        assert json.loads(lb.attrs["parameters"])["clump"]["shape_check"] is True
+        lb = ClumpLibrary.build(out, synthetic=24, seed=4, executor=ex, shape_check="reject", progress=False)
+        assert json.loads(lb.attrs["parameters"])["clump"]["shape_check"] == "reject"
         # every grain is either filed or left out with its reason
         assert len(lb) + len(lb.rejected()) == 24
         assert all(r[2] for r in lb.rejected())
+        # what is filed keeps its shape, and says so
+        assert lb.shape_measured() == len(lb) and len(lb.shape_misses()) == 0
+        guard_out = {int(r[1]) for r in lb.rejected() if r[2].startswith("shape guard missed")}
         lb.close()
+        # the default records instead: the clump maker's own clumps (the same circles as with
+        # the check off), each with its own R and S; what the guard leaves out after its
+        # retries missed at the first try, so it is among the recorded misses
+        rec = ClumpLibrary.build(str(tmp_path / "rec.h5"), synthetic=24, seed=4, executor=ex, progress=False)
+        off = ClumpLibrary.build(str(tmp_path / "off.h5"), synthetic=24, seed=4, executor=ex, shape_check="off",
+                                 progress=False)
+        assert json.loads(rec.attrs["parameters"])["clump"]["shape_check"] == "record"
+        assert "shape_check" not in json.loads(off.attrs["parameters"])["clump"]
+        assert len(rec) == len(off) and rec.shape_measured() == len(rec) and off.shape_measured() == 0
+        assert np.array_equal(rec.load_geometry()[1], off.load_geometry()[1]) and np.array_equal(rec.R, off.R)
+        misses = {int(rec.column("label")[k]) for k in rec.shape_misses()}
+        assert guard_out and guard_out <= misses
+        # the recorded R of a clump at AR 0.995 is near its grain's for most grains
+        dr = np.abs(rec.column("R_clump") - rec.R)
+        assert np.median(dr) < 0.05 and np.isfinite(rec.get(rec.keys()[0]).R_clump)
+        assert np.isnan(off.get(off.keys()[0]).R_clump)
+        # a looser tolerance finds fewer
+        assert len(rec.shape_misses(r_tol=0.5, s_tol=0.5)) <= len(rec.shape_misses())
+        rec.close(), off.close()
+        with pytest.raises(ValueError, match="shape_check must be one of"):
+            ClumpLibrary.build(str(tmp_path / "x.h5"), synthetic=2, shape_check="maybe", executor=ex)
         # a damaged chunk of an interrupted build is named, not an anonymous OSError
         out2 = str(tmp_path / "l2.h5")
         assert ClumpLibrary.build(out2, synthetic=8, seed=1, executor=ex, chunk=4, _stop_after=1,

@@ -334,6 +334,11 @@ def cmd_library(a) -> int:
                                  shape_check=a.shape_check,
                                  roundness=params(**_param_overrides(a)))
         rej = lib.rejected()
+        if lib.shape_measured():
+            miss = lib.shape_misses()
+            print(f"{len(miss)} of {lib.shape_measured()} clumps measured miss their grain's R or S by more than "
+                  f"the shape guard's tolerance (recorded: R_clump, S_clump; --shape-check reject leaves them "
+                  f"out)", file=sys.stderr)
         if rej:
             from collections import Counter
 
@@ -399,7 +404,9 @@ def cmd_library(a) -> int:
                           "n_c_median": float(np.median(n_c)) if len(n_c) else None,
                           "R_range": [float(lib.R.min()), float(lib.R.max())] if len(lib) else None,
                           "S_range": [float(lib.S.min()), float(lib.S.max())] if len(lib) else None,
-                          "rejected": len(lib.rejected()), "format_version": int(lib.attrs["format_version"]),
+                          "rejected": len(lib.rejected()), "shape_measured": lib.shape_measured(),
+                          "shape_misses": int(len(lib.shape_misses())),
+                          "format_version": int(lib.attrs["format_version"]),
                           "created": str(lib.attrs["created"])}))
         return 0
     check_output_dir(a.out, "--out")
@@ -596,8 +603,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "unreliable (default R_MIN_D_PX = 120; 0 keeps them)")
     b.add_argument("--kind", default="auto", choices=["auto", "image", "mask012", "labels"])
     _image_args(b)
-    b.add_argument("--shape-check", action="store_true",
-                   help="leave out clumps whose own R or S misses the grain's after the shape guard's retries")
+    b.add_argument("--shape-check", dest="shape_check", nargs="?", const="reject", default="record",
+                   choices=["record", "reject", "off"],
+                   help="record (default): measure each clump's own R and S and file them; reject (the bare "
+                        "flag): leave out clumps whose own R or S misses the grain's after the shape guard's "
+                        "retries; off: file unmeasured (fastest)")
     b.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="any roundness parameter (README table); repeatable")
     b.add_argument("--default", action="store_true",

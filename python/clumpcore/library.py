@@ -32,7 +32,7 @@ import numpy as np
 
 from . import _core
 from ._io import atomic_h5, atomic_output, isatty
-from .clump import DEFAULT_AR, clump_params
+from .clump import DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL, clump_params
 from .image import EDGE_MARGIN, read_grains
 from .shape import R_MIN_D_PX, params as _rparams, params_dict as _rparams_dict
 from .synthetic import GrainSpec, random_specs
@@ -43,6 +43,7 @@ FORMAT = "clumpcore-library"
 FORMAT_VERSION = 1
 QUANTUM = 2.0 ** -14   # fixed-point step of stored circle coordinates (units of d)
 _PER_CLUMP = ("RL", "SL", "id", "R", "S", "d_px", "area", "clump_area", "inertia", "n_c", "label")
+_OWN_SHAPE = ("R_clump", "S_clump")   # optional columns (0.8.0): the clump's own R and S, NaN where not measured
 
 
 def key_of(rl: int, sl: int, i: int) -> str:
@@ -63,17 +64,37 @@ class LibraryClump:
     inertia: float            # polar second moment of the union about its centroid (normalised)
     source: str
     label: int
+    R_clump: float = math.nan  # the clump's own R and S, measured at build time (NaN: not measured)
+    S_clump: float = math.nan
 
 
 # ---------------------------------------------------------------------------------------------
 # building
 
 
-def _work_one(item, rp, cp, shape_check: bool = False):
-    """(kind, payload) -> (record dict, None) or (None, reason). ``shape_check``: make the clump
-    with ``make_clump``'s shape guard and leave out clumps whose own R or S still misses the
-    grain's after every retry (the reason names both)."""
+SHAPE_CHECKS = ("record", "reject", "off")
+
+
+def _shape_mode(v) -> str:
+    """The shape check mode of a build: "record" (default), "reject", "off" (True / False: the
+    0.7.0 spellings of "reject" / "off")."""
+    if v is True:
+        return "reject"
+    if v is False or v is None:
+        return "off"
+    if v not in SHAPE_CHECKS:
+        raise ValueError(f"shape_check must be one of {', '.join(SHAPE_CHECKS)}, got {v!r}")
+    return v
+
+
+def _work_one(item, rp, cp, shape_check: str = "off"):
+    """(kind, payload) -> (record dict, None) or (None, reason). ``shape_check``: "record"
+    measures the clump's own R and S (on a raster at the grain's resolution) and files them
+    with it; "reject" makes the clump with ``make_clump``'s shape guard (its retries) and leaves
+    out clumps whose own R or S still misses the grain's (the reason names both); "off" files
+    the clump maker's clump unmeasured."""
     kind, payload = item
+    shape_check = _shape_mode(shape_check)
     try:
         if kind == "synthetic":
             spec = GrainSpec(**payload)
@@ -85,17 +106,28 @@ def _work_one(item, rp, cp, shape_check: bool = False):
             outline, source, label, bbox = gs.grains[0].outline, "synthetic", spec.seed, gs.grains[0].bbox
         else:
             outline, source, label, bbox = payload["outline"], payload["source"], payload["label"], payload["bbox"]
-        if shape_check:
+        own = (math.nan, math.nan)
+        c = None
+        if shape_check != "off":
             from .clump import make_clump
 
-            k = make_clump(np.asarray(outline, float), ar=cp.target_ar, max_dev=cp.max_dev or None,
-                           roundness=rp, max_circles=cp.max_circles, grid=cp.grid)
-            missed = [f for f in k.extra["flags"] if f.startswith("shape guard")]
-            if missed:
-                return None, missed[0]
-            c = {"circles": k.circles, "is_corner": k.is_corner, "ar": k.ar, "R": k.R_grain, "S": k.S_grain,
-                 "scale": k.scale, "grain_area": k.grain_area, "clump_area": k.clump_area, "polar": k.polar}
-        else:
+            try:
+                # retries=0 ("record"): the same clump as the maker alone, then measured
+                k = make_clump(np.asarray(outline, float), ar=cp.target_ar, max_dev=cp.max_dev or None,
+                               roundness=rp, max_circles=cp.max_circles, grid=cp.grid,
+                               retries=4 if shape_check == "reject" else 0)
+            except ValueError as e:
+                if shape_check == "reject" or "re-measured" not in str(e):
+                    raise
+                k = None     # too thin to re-measure: filed unmeasured (NaN)
+            if k is not None:
+                missed = [f for f in k.extra["flags"] if f.startswith("shape guard")]
+                if missed and shape_check == "reject":
+                    return None, missed[0]
+                c = {"circles": k.circles, "is_corner": k.is_corner, "ar": k.ar, "R": k.R_grain, "S": k.S_grain,
+                     "scale": k.scale, "grain_area": k.grain_area, "clump_area": k.clump_area, "polar": k.polar}
+                own = (float(k.R), float(k.S))
+        if c is None:
             c = _core.make_clump(outline, cp, rp)
         if len(c["circles"]) >= cp.max_circles and c["ar"] < cp.target_ar:
             return None, (f"stopped at the {cp.max_circles}-circle cap at AR {c['ar']:.3f} short of the "
@@ -106,7 +138,7 @@ def _work_one(item, rp, cp, shape_check: bool = False):
             return None, "roundness undefined (no corner circle could be fitted)"
         rec = dict(R=c["R"], S=c["S"], d_px=c["scale"], area=c["grain_area"], clump_area=c["clump_area"],
                    inertia=c["polar"], circles=c["circles"], is_corner=c["is_corner"], source=source,
-                   label=int(label), bbox=np.asarray(bbox, float))
+                   label=int(label), bbox=np.asarray(bbox, float), R_clump=own[0], S_clump=own[1])
         return rec, None
     except (ValueError, RuntimeError) as e:
         return None, str(e)
@@ -117,7 +149,7 @@ def _work_chunk(items, rp_dict, cp_dict):
     cp = clump_params(cp_dict["target_ar"], cp_dict["max_dev"] or None, cp_dict["max_circles"], cp_dict["grid"])
     recs, rej = [], []
     for it in items:
-        rec, why = _work_one(it, rp, cp, bool(cp_dict.get("shape_check", False)))
+        rec, why = _work_one(it, rp, cp, _shape_mode(cp_dict.get("shape_check", False)))
         if rec is None:
             p = it[1]
             rej.append((p.get("source", "synthetic"), int(p.get("label", p.get("seed", 0))), why))
@@ -237,7 +269,8 @@ def _save_part(path, recs, rej, rank: int | None = None):
     off = np.zeros(n + 1, np.int64)
     if n:
         off[1:] = np.cumsum([len(r["circles"]) for r in recs])
-    arrays = {k: np.array([r[k] for r in recs], float) for k in ("R", "S", "d_px", "area", "clump_area", "inertia")}
+    arrays = {k: np.array([r[k] for r in recs], float)
+              for k in ("R", "S", "d_px", "area", "clump_area", "inertia", "R_clump", "S_clump")}
     arrays["label"] = np.array([r["label"] for r in recs], np.int64)
     arrays["bbox"] = np.array([r["bbox"] for r in recs], float).reshape(n, 4)
     arrays["source"] = np.array([r["source"] for r in recs], dtype=object).astype(str)
@@ -298,7 +331,7 @@ class ClumpLibrary:
     def build(cls, path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
               executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
               diameter_px: int = 112, roundness=None, targeted: int = 0, kind: str = "auto",
-              shape_check: bool = False, edge_margin: int = EDGE_MARGIN, pattern: str | None = None,
+              shape_check: str = "record", edge_margin: int = EDGE_MARGIN, pattern: str | None = None,
               min_d_px: float | None = None, _stop_after: int | None = None):
         """Build a library at ``path`` from real grain files/folders ``sources`` plus
         ``synthetic`` random grains (reproducible from ``seed``).
@@ -317,10 +350,12 @@ class ClumpLibrary:
         accuracy against size). ``kind``, ``edge_margin`` (clearance from the image edge or a
         mask's frame; nearer grains are cut) and ``pattern`` (file names in folders): how images
         are read (see ``read_grains``). Every grain
-        left out is listed with its reason in the library (``rejected()``). ``shape_check``: run
-        ``make_clump``'s shape guard on every grain (its retries, and the clump's own R and S
-        measured) and leave out the clumps that still miss their grain's R or S by more than its
-        tolerance; off by default (the clump maker alone files every clump, about twice as fast).
+        left out is listed with its reason in the library (``rejected()``). ``shape_check``:
+        "record" (default) measures every clump's own R and S and files them with it
+        (``R_clump``, ``S_clump``; ``shape_misses()`` lists the clumps that miss their grain's
+        by more than the shape guard's tolerance); "reject" runs ``make_clump``'s shape guard
+        (its retries) and leaves out the clumps that still miss, with the reason; "off" files
+        the clump maker's clumps unmeasured (the fastest; bench/RESULTS.md has the costs).
         Clumps stopped by the circle cap short of the target area ratio are always left out.
         ``min_d_px`` (default ``shape.R_MIN_D_PX``, 120 px): real grains smaller across than
         this are left out, their R unreliable (it reads high as small corners stop being
@@ -337,8 +372,9 @@ class ClumpLibrary:
         cp = clump_params(ar)
         rp_d = _rparams_dict(rp)
         cp_d = {"target_ar": cp.target_ar, "max_dev": cp.max_dev, "max_circles": cp.max_circles, "grid": cp.grid}
-        if shape_check:     # recorded only when on, so earlier builds' settings stamps still match
-            cp_d["shape_check"] = True
+        shape_check = _shape_mode(shape_check)
+        if shape_check != "off":     # recorded only when on, so "off" stamps match 0.7.0's
+            cp_d["shape_check"] = shape_check
         if min_d_px is None:
             min_d_px = R_MIN_D_PX
         if not (isinstance(min_d_px, (int, float)) and math.isfinite(min_d_px) and min_d_px >= 0):
@@ -542,7 +578,10 @@ class ClumpLibrary:
         """One per-clump column (RL, SL, id, R, S, d_px, area, clump_area, inertia, n_c, ...),
         read on first use and kept."""
         if name not in self._cache:
-            self._cache[name] = self._f[name][()]
+            if name in _OWN_SHAPE and name not in self._f:    # a library written before 0.8.0
+                self._cache[name] = np.full(len(self), np.nan)
+            else:
+                self._cache[name] = self._f[name][()]
         return self._cache[name]
 
     RL = property(lambda self: self.column("RL"))
@@ -638,6 +677,9 @@ class ClumpLibrary:
         for name in _PER_CLUMP + ("source",):
             if f[name].shape != (n,):
                 raise ValueError(f"{name} has {f[name].shape[0] if f[name].shape else 0} rows for the map's {n} clumps")
+        for name in _OWN_SHAPE:
+            if name in f and (f[name].shape != (n,) or f[name].dtype.kind != "f"):
+                raise ValueError(f"{name} must be {n} floats, got {f[name].dtype} {f[name].shape}")
         if f["bbox"].shape != (n, 4):
             raise ValueError(f"bbox has shape {f['bbox'].shape}, expected ({n}, 4)")
         loc = np.repeat(np.arange(101 * 101), flat)
@@ -720,7 +762,9 @@ class ClumpLibrary:
                             d_px=float(f["d_px"][k]), n_c=b - a, circles=np.column_stack([xy, r]),
                             is_corner=f["is_corner"][a:b].astype(bool), area=float(f["area"][k]),
                             clump_area=float(f["clump_area"][k]), inertia=float(f["inertia"][k]),
-                            source=src, label=int(f["label"][k]))
+                            source=src, label=int(f["label"][k]),
+                            R_clump=float(f["R_clump"][k]) if "R_clump" in f else math.nan,
+                            S_clump=float(f["S_clump"][k]) if "S_clump" in f else math.nan)
 
     def get(self, key: str) -> LibraryClump:
         c = self.record(self.index(key))
@@ -758,6 +802,22 @@ class ClumpLibrary:
             raise ValueError(f"{self.path}: corrupt library: circle {int(np.argmin(r))} has a radius <= 0")
         return f["xy"][()] * QUANTUM, r * QUANTUM, f["is_corner"][()], self.offset
 
+    def shape_misses(self, r_tol: float | None = None, s_tol: float | None = None) -> np.ndarray:
+        """Record indices of clumps whose own R (or S), measured at build time, misses their
+        grain's by more than ``r_tol`` (``s_tol``; defaults: the shape guard's DEFAULT_R_TOL and
+        DEFAULT_S_TOL). Clumps not measured (NaN: built with shape_check "off", or before 0.8.0)
+        are not counted: ``shape_measured()`` says how many were."""
+        r_tol = DEFAULT_R_TOL if r_tol is None else r_tol
+        s_tol = DEFAULT_S_TOL if s_tol is None else s_tol
+        dr = np.abs(self.column("R_clump") - self.R)
+        ds = np.abs(self.column("S_clump") - self.S)
+        with np.errstate(invalid="ignore"):
+            return np.nonzero((dr > r_tol) | (ds > s_tol))[0]
+
+    def shape_measured(self) -> int:
+        """How many clumps had their own R and S measured at build time."""
+        return int(np.count_nonzero(np.isfinite(self.column("R_clump"))))
+
     def rejected(self) -> list:
         return [tuple(json.loads(s)) for s in self._f["rejected"].asstr()[()]]
 
@@ -775,6 +835,8 @@ def _part_of_library(lib) -> dict:
     n = len(lib)
     xy, r, corner, off = lib.load_geometry()
     part = {k: f[k][()].astype(float) for k in ("R", "S", "d_px", "area", "clump_area", "inertia")}
+    for k in _OWN_SHAPE:
+        part[k] = lib.column(k).astype(float)
     part["label"] = f["label"][()].astype(np.int64)
     part["bbox"] = f["bbox"][()].astype(float).reshape(n, 4)
     part["source"] = np.asarray(lib._sources, dtype=object)[f["source"][()]].astype(str)
@@ -844,6 +906,9 @@ def _assemble(path, part_paths, pre_rej, gen):
         f.create_dataset("S", data=S[order], **z)
         for name in ("d_px", "area", "clump_area", "inertia"):
             f.create_dataset(name, data=cat(name), **z)
+        for name in _OWN_SHAPE:   # the clump's own R and S (NaN: not measured; parts before 0.8.0 lack them)
+            own = np.concatenate([p[name] if name in p else np.full(len(p["R"]), np.nan) for p in parts])
+            f.create_dataset(name, data=own[order], **z)
         f.create_dataset("n_c", data=n_sorted.astype(np.int32), **z)
         f.create_dataset("circle_offset", data=off, compression="gzip", shuffle=True, fletcher32=True,
                          chunks=(max(1, min(n_rec + 1, 2048)),))
