@@ -37,13 +37,16 @@ import numpy as np
 
 import clumpcore as cc
 from clumpcore import dem
-from clumpcore.shear import DirectShear, ShearConfig, run_test
+from clumpcore.shear import DirectShear, ShearConfig, TestStopped, run_test
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from regress import _steps_rate  # noqa: E402
 from _common import emit  # noqa: E402
 
 WORK = Path(__file__).resolve().parent / ".cache" / "shear"
+
+
+THREADS = [None]   # --threads: every test (and every resume) on that many threads
 
 
 def one(name: str, cfg: ShearConfig, work: Path, library, progress: bool) -> dict:
@@ -56,9 +59,11 @@ def one(name: str, cfg: ShearConfig, work: Path, library, progress: bool) -> dic
     else:
         t0 = time.perf_counter()
         if (out / "checkpoints").exists():
-            ds = run_test(None, out=str(out), resume=True, progress=progress)
+            ds = run_test(None, out=str(out), resume=True, progress=progress, threads=THREADS[0])
         else:
             out.mkdir(parents=True, exist_ok=True)
+            if THREADS[0] is not None:
+                cfg.threads = THREADS[0]
             ds = run_test(cfg, out=str(out), library=library, progress=progress)
         with open(res) as f:
             r = json.load(f)
@@ -205,7 +210,9 @@ def main() -> int:
     ap.add_argument("--extreme-scale", dest="extreme_scale", type=float, default=0.15,
                     help="box scale of the extremes section")
     ap.add_argument("--out", type=Path, help="write the JSON here too")
+    ap.add_argument("--threads", type=int, help="run (and resume) every test on this many threads (0: all)")
     a = ap.parse_args()
+    THREADS[0] = a.threads
     progress = sys.stderr.isatty()
     if not progress:   # a log line per checkpoint instead of the bars
         logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s", stream=sys.stderr)
@@ -254,4 +261,8 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except TestStopped as e:    # SIGTERM / Ctrl-C: checkpointed, rerun the same command to continue
+        print(f"bench_shear: {e}", file=sys.stderr)
+        sys.exit(3)

@@ -208,6 +208,8 @@ void export_dem(pyb::module_& m) {
       .def("contacts", &World::contacts)
       .def_property_readonly("neighbour_pairs", &World::neighbour_pairs)
       .def_property_readonly("rebuilds", &World::rebuilds)
+      .def_property_readonly("skin_used", &World::skin_used,
+                             "neighbour-list skin in use (m; chosen at the first step, 0 before)")
       .def("state_hash", &World::state_hash)
       .def_property_readonly("n_bodies", &World::n_bodies)
       .def_property_readonly("n_pebbles", &World::n_pebbles)

@@ -500,7 +500,7 @@ def cmd_shear(a) -> int:
 
     check_output_dir(a.out, "--out")
     if a.resume:
-        ds = run_test(None, out=a.out, resume=True)
+        ds = run_test(None, out=a.out, resume=True, threads=a.threads)
     else:
         if os.path.exists(os.path.join(a.out, "checkpoints")) and not a.force:
             raise ValueError(f"{a.out} already holds a test: --resume it, or --force to start again")
@@ -509,7 +509,7 @@ def cmd_shear(a) -> int:
 
             shutil.rmtree(os.path.join(a.out, "checkpoints"))
         kw = dict(preset=a.preset, state=a.state, scale=a.scale, sigma_kpa=a.sigma_kpa, inertial=a.inertial,
-                  seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads)
+                  seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads or 0)
         for name in ("d_cut_mm", "safety", "wall_safety", "friction_shear", "friction_wall",
                      "friction_side", "friction_consolidate", "samples", "vtk_every", "checkpoints",
                      "prep_checkpoint_steps"):
@@ -683,7 +683,8 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--checkpoints", type=int, help="checkpoints during the shear (default 10)")
     sh.add_argument("--prep-checkpoint-steps", dest="prep_checkpoint_steps", type=int,
                     help="checkpoint raining and consolidation every so many steps (default 100000; 0: none)")
-    sh.add_argument("--threads", type=int, default=0, help="0: all cores")
+    sh.add_argument("--threads", type=int, default=None,
+                    help="0: all cores (the default; with --resume: the test's own setting)")
     sh.add_argument("--out", required=True)
     sh.add_argument("--resume", action="store_true", help="continue the test in --out from its newest checkpoint")
     sh.add_argument("--force", action="store_true", help="start again even if --out holds a test")

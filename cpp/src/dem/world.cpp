@@ -262,53 +262,16 @@ void World::update_guard() {
   // Computed at each neighbour-list rebuild from the listed pairs within a quarter skin (those
   // touching or about to). A particle contact counts for both partners: for body b with factor
   // 1 + m_b/m_other, at most 2 (an identical partner moving opposite, as critical_modes has it).
+  // Each body sums its own contacts through the incidence lists (its particle contacts in list
+  // order, then its wall contacts), so bodies are independent and the sums run in the order a
+  // serial pass over the lists would add them: the same factors on any number of threads.
   const int n = n_bodies();
   stab_.assign(n, 1.0);
   guard_valid_ = true;
   if (!(params_.guard > 0) || !(dt_ > 0) || n == 0) return;
   const double t = params_.thickness;
-  std::vector<double> K(6 * static_cast<size_t>(n), 0.0), C(6 * static_cast<size_t>(n), 0.0);
-  auto add = [&](int b, double k, double c, double nx, double ny, double ax, double ay) {
-    const double g[3] = {nx, ny, crs(ax, ay, nx, ny)};
-    const double gg[6] = {g[0] * g[0], g[0] * g[1], g[0] * g[2], g[1] * g[1], g[1] * g[2], g[2] * g[2]};
-    for (int e = 0; e < 6; ++e) K[6 * b + e] += k * gg[e], C[6 * b + e] += c * gg[e];
-  };
-  auto pair = [&](int b, const Material& m, double k, double meff, bool fric, double nx, double ny,
-                  double ax, double ay, double times) {
-    add(b, times * k, times * 2 * m.beta_n * std::sqrt(meff * k), nx, ny, ax, ay);
-    if (fric) {
-      const double ks = k / m.kappa;
-      add(b, times * ks, times * 2 * m.beta_s * std::sqrt(meff * ks), -ny, nx, ax, ay);
-    }
-  };
   const bool fpp = mat_pp_.friction > 0;
   const double near = 0.25 * skin_;  // contacts touching or about to: most of a rebuild interval
-  for (size_t c = 0; c < pp_a_.size(); ++c) {
-    const int p = pp_a_[c], q = pp_b_[c], i = owner_[p], j = owner_[q];
-    const double dx = world_[2 * q] - world_[2 * p], dy = world_[2 * q + 1] - world_[2 * p + 1];
-    const double d = std::hypot(dx, dy);
-    if (!(d > 0) || d > rad_[p] + rad_[q] + near) continue;
-    const double nx = dx / d, ny = dy / d;
-    const double cx = world_[2 * p] + nx * rad_[p], cy = world_[2 * p + 1] + ny * rad_[p];
-    const double k = kn_pebbles(mat_pp_, t, rad_[p], rad_[q]);
-    const double meff = mass_[i] * mass_[j] / (mass_[i] + mass_[j]);
-    for (int b : {i, j}) {
-      const double times = std::min(2.0, 1.0 + mass_[b] / mass_[b == i ? j : i]);
-      pair(b, mat_pp_, k, meff, fpp, nx, ny, cx - pos_[3 * b], cy - pos_[3 * b + 1], times);
-    }
-  }
-  for (size_t c = 0; c < pw_w_.size(); ++c) {
-    const Wall& wl = walls_[pw_w_[c]];
-    const int p = pw_p_[c], b = owner_[p];
-    const Vec2 x(world_[2 * p], world_[2 * p + 1]);
-    const Vec2 c0 = closest_on_segment(wl.a, wl.b, x);
-    const double d = (x - c0).norm();
-    if (!(d > 0) || d > rad_[p] + near) continue;
-    const double nx = (x.x() - c0.x()) / d, ny = (x.y() - c0.y()) / d;
-    const double ax = x.x() - nx * rad_[p] - pos_[3 * b], ay = x.y() - ny * rad_[p] - pos_[3 * b + 1];
-    const double mu = wl.friction >= 0 ? wl.friction : mat_pw_.friction;
-    pair(b, mat_pw_, kn_wall(mat_pw_, t), mass_[b], mu > 0, nx, ny, ax, ay, 1.0);
-  }
   auto scaled = [](const double* m, double sm, double si) {
     Eigen::Matrix3d A;
     A << m[0] * sm * sm, m[1] * sm * sm, m[2] * sm * si,
@@ -316,17 +279,58 @@ void World::update_guard() {
          m[2] * sm * si, m[4] * sm * si, m[5] * si * si;
     return A;
   };
+#pragma omp parallel for schedule(dynamic, 256) num_threads(nthreads()) if (n >= params_.parallel_min)
   for (int b = 0; b < n; ++b) {
-    const double* k = &K[6 * b];
-    if (k[0] + k[3] + k[5] == 0) continue;
+    double K[6] = {0, 0, 0, 0, 0, 0}, C[6] = {0, 0, 0, 0, 0, 0};
+    auto add = [&](double k, double c, double nx, double ny, double ax, double ay) {
+      const double g[3] = {nx, ny, crs(ax, ay, nx, ny)};
+      const double gg[6] = {g[0] * g[0], g[0] * g[1], g[0] * g[2], g[1] * g[1], g[1] * g[2], g[2] * g[2]};
+      for (int e = 0; e < 6; ++e) K[e] += k * gg[e], C[e] += c * gg[e];
+    };
+    auto pair = [&](const Material& m, double k, double meff, bool fric, double nx, double ny, double ax,
+                    double ay, double times) {
+      add(times * k, times * 2 * m.beta_n * std::sqrt(meff * k), nx, ny, ax, ay);
+      if (fric) {
+        const double ks = k / m.kappa;
+        add(times * ks, times * 2 * m.beta_s * std::sqrt(meff * ks), -ny, nx, ax, ay);
+      }
+    };
+    for (int e = inc_first_[b]; e < inc_first_[b + 1]; ++e) {
+      const int c = inc_[e] >> 1;
+      const int p = pp_a_[c], q = pp_b_[c], i = owner_[p], j = owner_[q];
+      const double dx = world_[2 * q] - world_[2 * p], dy = world_[2 * q + 1] - world_[2 * p + 1];
+      const double reach = rad_[p] + rad_[q] + near, d2 = dx * dx + dy * dy;
+      if (!(d2 > 0) || d2 > reach * reach) continue;
+      const double d = std::sqrt(d2);
+      const double nx = dx / d, ny = dy / d;
+      const double cx = world_[2 * p] + nx * rad_[p], cy = world_[2 * p + 1] + ny * rad_[p];
+      const double k = kn_pebbles(mat_pp_, t, rad_[p], rad_[q]);
+      const double meff = mass_[i] * mass_[j] / (mass_[i] + mass_[j]);
+      const double times = std::min(2.0, 1.0 + mass_[b] / mass_[b == i ? j : i]);
+      pair(mat_pp_, k, meff, fpp, nx, ny, cx - pos_[3 * b], cy - pos_[3 * b + 1], times);
+    }
+    for (int e = winc_first_[b]; e < winc_first_[b + 1]; ++e) {
+      const int c = winc_[e] >> 1;
+      const Wall& wl = walls_[pw_w_[c]];
+      const int p = pw_p_[c];
+      const Vec2 x(world_[2 * p], world_[2 * p + 1]);
+      const Vec2 c0 = closest_on_segment(wl.a, wl.b, x);
+      const double d = (x - c0).norm();
+      if (!(d > 0) || d > rad_[p] + near) continue;
+      const double nx = (x.x() - c0.x()) / d, ny = (x.y() - c0.y()) / d;
+      const double ax = x.x() - nx * rad_[p] - pos_[3 * b], ay = x.y() - ny * rad_[p] - pos_[3 * b + 1];
+      const double mu = wl.friction >= 0 ? wl.friction : mat_pw_.friction;
+      pair(mat_pw_, kn_wall(mat_pw_, t), mass_[b], mu > 0, nx, ny, ax, ay, 1.0);
+    }
+    if (K[0] + K[3] + K[5] == 0) continue;
     const double sm = 1 / std::sqrt(mass_[b]), si = 1 / std::sqrt(inertia_[b]);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scaled(k, sm, si));
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scaled(K, sm, si));
     const double lam = es.eigenvalues()(2);
     if (!(lam > 0)) continue;
     const Eigen::Vector3d v = es.eigenvectors().col(2);
     const double omega = std::sqrt(lam);
     // scaling the inertia by s divides ω by √s and ζ by √s: find the smallest stable s
-    const double zeta = std::max(0.0, v.dot(scaled(&C[6 * b], sm, si) * v)) / (2 * omega);
+    const double zeta = std::max(0.0, v.dot(scaled(C, sm, si) * v)) / (2 * omega);
     auto stable = [&](double s) {
       return dt_ <= params_.guard * dem::critical_step(omega / std::sqrt(s), zeta / std::sqrt(s));
     };
@@ -413,7 +417,8 @@ void World::rebuild_lists() {
   {
     const long long nbp = static_cast<long long>(bodies.size());
     const int nt = nthreads();
-    std::vector<std::vector<std::pair<int32_t, int32_t>>> part(nt);
+    // pairs as (p << 32 | q) keys: sorted by (p, q) with one integer compare
+    std::vector<std::vector<uint64_t>> part(nt);
 #pragma omp parallel num_threads(nt) if (nbp >= params_.parallel_min)
     {
       int tid = 0;
@@ -422,7 +427,7 @@ void World::rebuild_lists() {
 #endif
       auto& mine = part[tid];
       std::vector<int32_t> sa, sb;
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
       for (long long k = 0; k < nbp; ++k) {
         const int i = bodies[k].first, j = bodies[k].second;
         // pebbles of each body that reach the other's bounding disc
@@ -440,15 +445,24 @@ void World::rebuild_lists() {
           for (int q : sb) {
             const double dx = world_[2 * q] - world_[2 * p], dy = world_[2 * q + 1] - world_[2 * p + 1];
             const double s = rad_[p] + rad_[q] + skin;
-            if (dx * dx + dy * dy < s * s) mine.emplace_back(std::min(p, q), std::max(p, q));
+            if (dx * dx + dy * dy < s * s)
+              mine.push_back(static_cast<uint64_t>(std::min(p, q)) << 32 | static_cast<uint64_t>(std::max(p, q)));
           }
       }
+      std::sort(mine.begin(), mine.end());   // each thread its own run; merged below
     }
-    std::vector<std::pair<int32_t, int32_t>> all;
-    for (auto& v : part) all.insert(all.end(), v.begin(), v.end());
-    std::sort(all.begin(), all.end());
+    // a pebble pair belongs to one body pair, so the keys are distinct and the merged order is
+    // the (p, q) order whatever the number of threads
+    std::vector<uint64_t> all = std::move(part[0]);
+    for (int t = 1; t < nt; ++t) {
+      if (part[t].empty()) continue;
+      std::vector<uint64_t> merged(all.size() + part[t].size());
+      std::merge(all.begin(), all.end(), part[t].begin(), part[t].end(), merged.begin());
+      all.swap(merged);
+    }
     na.resize(all.size()), nb.resize(all.size());
-    for (size_t k = 0; k < all.size(); ++k) na[k] = all[k].first, nb[k] = all[k].second;
+    for (size_t k = 0; k < all.size(); ++k)
+      na[k] = static_cast<int32_t>(all[k] >> 32), nb[k] = static_cast<int32_t>(all[k] & 0xffffffffu);
   }
   // shear history only where there is friction
   std::vector<double> hist;
@@ -459,15 +473,35 @@ void World::rebuild_lists() {
   pp_touch_.assign(pp_a_.size(), 0);
 
   // pebble–wall pairs within the skin
+  // (wall, pebble) in wall order, then pebble order: threads take contiguous runs of bodies and
+  // their finds are joined in thread order, the list a serial pass would make
   std::vector<int32_t> wa, wp;
-  for (int w = 0; w < static_cast<int>(walls_.size()); ++w) {
-    const Vec2 a = walls_[w].a, e = walls_[w].b;
-    for (int b = 0; b < n; ++b) {
-      const Vec2 c(pos_[3 * b], pos_[3 * b + 1]);
-      if ((c - closest_on_segment(a, e, c)).norm() >= reach_[b] + skin) continue;
-      for (int p = first_[b]; p < first_[b + 1]; ++p) {
-        const Vec2 x(world_[2 * p], world_[2 * p + 1]);
-        if ((x - closest_on_segment(a, e, x)).norm() < rad_[p] + skin) wa.push_back(w), wp.push_back(p);
+  {
+    const int nt = n >= params_.parallel_min ? nthreads() : 1;
+    std::vector<std::vector<int32_t>> part(nt);
+    for (int w = 0; w < static_cast<int>(walls_.size()); ++w) {
+      const Vec2 a = walls_[w].a, e = walls_[w].b;
+#pragma omp parallel num_threads(nt) if (nt > 1)
+      {
+        int tid = 0;
+#ifdef CLUMPCORE_OPENMP
+        tid = omp_get_thread_num();
+#endif
+        auto& mine = part[tid];
+        mine.clear();
+#pragma omp for schedule(static)
+        for (int b = 0; b < n; ++b) {
+          const Vec2 c(pos_[3 * b], pos_[3 * b + 1]);
+          if ((c - closest_on_segment(a, e, c)).norm() >= reach_[b] + skin) continue;
+          for (int p = first_[b]; p < first_[b + 1]; ++p) {
+            const Vec2 x(world_[2 * p], world_[2 * p + 1]);
+            if ((x - closest_on_segment(a, e, x)).norm() < rad_[p] + skin) mine.push_back(p);
+          }
+        }
+      }
+      for (const auto& v : part) {
+        wp.insert(wp.end(), v.begin(), v.end());
+        wa.insert(wa.end(), v.size(), w);
       }
     }
   }

@@ -101,6 +101,7 @@ class ShearConfig:
     rain_gravity: float = 100.0          # gravity boost while raining
     rain_damping: float = 0.0            # local damping while raining (it slows the fall)
     rain_energy: float = 0.01            # raining ends when KE < this x M g_rain H/2
+    rain_skin: float = 3.0               # neighbour-list skin while raining, x the engine's (fast bodies: fewer rebuilds)
     prep_damping: float = 0.0            # local damping while consolidating (0.7 is 4x slower, looser)
     eq_ratio: float = 1e-3               # consolidation: unbalanced ratio below this ...
     eq_stress_tol: float = 0.01          # ... and cap stress within this of sigma ...
@@ -123,7 +124,7 @@ class ShearConfig:
             raise ValueError(f"state must be 'dense' or 'loose', got {self.state!r}")
         pos = ("scale", "sigma_kpa", "inertial", "thickness_mm", "shear_fraction", "band_d50", "density",
                "modulus", "wall_modulus", "kappa", "rain_gravity", "safety", "eq_ratio", "eq_stress_tol",
-               "window_fraction", "cap_vmax", "rain_energy")
+               "window_fraction", "cap_vmax", "rain_energy", "rain_skin")
         for name in pos:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -265,13 +266,20 @@ class DirectShear:
         ``prep_checkpoint_steps`` while raining)."""
         t0, c0 = time.perf_counter(), time.process_time()
         self.build_world()
-        self.info.update(wall_s_prepare=time.perf_counter() - t0, cpu_s_prepare=time.process_time() - c0,
-                         taken_rain=0, rain_peak_ke=0.0)
+        self.info.update(wall_s_prepare=time.perf_counter() - t0, cpu_s_prepare=time.process_time() - c0)
+        self.start_rain()
+        self._rain()
+
+    def start_rain(self) -> None:
+        """Switch the placed world to raining: rain_gravity x g, rain_damping, rain_skin."""
         p = self.world.params
         p.gravity, p.local_damping = (0.0, -_G * self.cfg.rain_gravity), self.cfg.rain_damping
+        # falling bodies use a short skin up in a few steps: a longer one rebuilds the lists
+        # less often for a few more listed pairs (bench/bench_rain.py)
+        p.skin = self.cfg.rain_skin * self.world.skin_used
         self.world.params = p
+        self.info.update(taken_rain=0, rain_peak_ke=0.0)
         self.stage = "raining"
-        self._rain()
 
     def build_world(self) -> dem.World:
         """The world of the placed specimen in the box, before raining (``self.world``)."""
@@ -336,7 +344,7 @@ class DirectShear:
 
         steps = self._until(landed, "rain", "prepare", state)
         p = w.params
-        p.gravity = (0.0, -_G)
+        p.gravity, p.skin = (0.0, -_G), 0.0     # the engine's own skin from here on
         w.params = p
         self._check_escapes(0.0, self.box.top)
         self.info["steps_prepare"] = steps
@@ -679,15 +687,29 @@ class DirectShear:
             os.unlink(stale)
 
     @classmethod
-    def resume(cls, out: str, progress: bool | None = None) -> "DirectShear":
+    def resume(cls, out: str, progress: bool | None = None, threads: int | None = None) -> "DirectShear":
         """The test in ``out`` at its newest checkpoint (sheared > shear > consolidated >
-        consolidate > prepared > rain); a ValueError when there is none."""
+        consolidate > prepared > rain); a ValueError when there is none. ``threads``: run on
+        that many (0: all cores) instead of the test's own setting (the results do not depend on
+        it)."""
         d = os.path.join(out, "checkpoints")
         for name in _CHECKPOINTS:
             path = os.path.join(d, f"{name}.h5")
             if os.path.exists(path):
-                return cls.from_checkpoint(path, out, progress)
+                ds = cls.from_checkpoint(path, out, progress)
+                if threads is not None:
+                    ds.set_threads(threads)
+                return ds
         raise ValueError(f"{out}: no checkpoint to resume from (looked in {d})")
+
+    def set_threads(self, threads: int) -> None:
+        """Run on ``threads`` threads from now on (0: all cores; results do not depend on it)."""
+        if not (isinstance(threads, int) and threads >= 0):
+            raise ValueError(f"threads must be an integer >= 0 (0: all cores), got {threads!r}")
+        self.cfg.threads = threads
+        p = self.world.params
+        p.threads = threads
+        self.world.params = p
 
     @classmethod
     def from_checkpoint(cls, path: str, out: str | None = None, progress: bool | None = None) -> "DirectShear":

@@ -75,19 +75,21 @@ def make_shear_specimen(cfg: ShearConfig, lib=None):
 
 
 def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: bool = False,
-             progress: bool | None = None, stages: tuple = ("prepare", "consolidate", "shear")) -> DirectShear:
+             progress: bool | None = None, stages: tuple = ("prepare", "consolidate", "shear"),
+             threads: int | None = None) -> DirectShear:
     """Run (or, with ``resume``, continue) a test; ``library``: a path, an open ClumpLibrary or
     None for the default library. Returns the DirectShear (``.result``, ``.curves``). SIGTERM or
-    a first Ctrl-C stops it at a chunk's end with a checkpoint (``TestStopped``)."""
+    a first Ctrl-C stops it at a chunk's end with a checkpoint (``TestStopped``). ``threads``
+    with ``resume``: continue on that many threads (the results do not depend on it)."""
     with stop_on_signals():
-        return _run_test(cfg, out, library, resume, progress, stages)
+        return _run_test(cfg, out, library, resume, progress, stages, threads)
 
 
-def _run_test(cfg, out, library, resume, progress, stages) -> DirectShear:
+def _run_test(cfg, out, library, resume, progress, stages, threads=None) -> DirectShear:
     if resume:
         if out is None:
             raise ValueError("resume needs the output folder of the run")
-        ds = DirectShear.resume(out, progress)
+        ds = DirectShear.resume(out, progress, threads)
         ds.run()
         return ds
     from ..library import ClumpLibrary

@@ -121,6 +121,7 @@ class World {
   int contacts() const;
   int neighbour_pairs() const { return static_cast<int>(pp_a_.size()); }
   long long rebuilds() const { return rebuilds_; }
+  double skin_used() const { return skin_valid_ ? skin_ : 0.0; }  // the neighbour-list skin in use (0: not yet chosen)
   /// Hash of positions, velocities and contact history (bit-level).
   uint64_t state_hash() const;
   Record& record() { return rec_; }
