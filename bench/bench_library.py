@@ -3,7 +3,14 @@
     .venv/bin/python bench/bench_library.py --n 100000 --out /tmp/lib100k.h5 [--data ../shared/data/grains]
 
 Prints JSON: build wall time and clumps per second on all cores, file size, open + one location
-query (median of 20 fresh opens), load of all geometry, and the R-S map coverage reached."""
+query (median of 20 fresh opens), load of all geometry, and the R-S map coverage reached.
+
+    .venv/bin/python bench/bench_library.py --shape-check-modes --n 2000 [--data ../shared/data/grains]
+
+builds the same grains with each shape check (off, record: the default, reject), --reps times in
+turn, and prints the build time of each (median), how many clumps each files, measures and
+leaves out, and how many recorded clumps miss their grain's R or S (the shape guard's
+tolerances)."""
 import argparse
 import json
 import os
@@ -16,13 +23,52 @@ import numpy as np
 from clumpcore.library import ClumpLibrary
 
 
+def _fresh(path):
+    import shutil
+
+    for p in (path, path + ".parts"):
+        if os.path.isdir(p):
+            shutil.rmtree(p)
+        elif os.path.exists(p):
+            os.unlink(p)
+
+
+def shape_check_modes(a):
+    modes = ("off", "record", "reject")
+    times = {m: [] for m in modes}
+    rows = {}
+    for _ in range(a.reps):
+        for m in modes:
+            _fresh(a.out)
+            t0 = time.perf_counter()
+            lib = ClumpLibrary.build(a.out, sources=[a.data] if a.data else [], synthetic=a.n, seed=a.seed,
+                                     chunk=64, shape_check=m, progress=False)
+            times[m].append(time.perf_counter() - t0)
+            rej = lib.rejected()
+            rows[m] = {"mode": m, "filed": len(lib), "left_out": len(rej),
+                       "left_out_by_shape_guard": sum(1 for r in rej if str(r[2]).startswith("shape guard")),
+                       "measured": lib.shape_measured(), "recorded_misses": int(len(lib.shape_misses()))}
+            lib.close()
+    _fresh(a.out)
+    base = statistics.median(times["off"])
+    for m in modes:
+        rows[m].update(build_s=statistics.median(times[m]), all_s=times[m], vs_off=statistics.median(times[m]) / base)
+    print(json.dumps({"n": a.n, "data": a.data, "reps": a.reps, "cpus": os.cpu_count(),
+                      "modes": [rows[m] for m in modes]}, indent=1))
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=100_000, help="synthetic grains (half uniform, half targeted)")
     ap.add_argument("--out", default="/tmp/clumpcore-bench-library.h5")
     ap.add_argument("--data", default=None, help="real grain folder to add")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--shape-check-modes", action="store_true", help="time the three shape checks instead")
+    ap.add_argument("--reps", type=int, default=3)
     a = ap.parse_args()
+    if a.shape_check_modes:
+        return shape_check_modes(a)
     for p in (a.out, a.out + ".parts"):
         if os.path.isdir(p):
             import shutil

@@ -38,8 +38,8 @@ path, th, f, n = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), int(sys.argv
 w, attrs, arrays = dem.load_checkpoint(path)
 p = w.params
 p.threads = th
-if f != 1.0:
-    p.skin = f * 0.15 * float(np.median(w.pebble_radii))   # the engine's automatic skin, x f
+# f x the engine's automatic skin (0.15 x the median pebble radius; 1: the automatic one itself)
+p.skin = 0.0 if f == 1.0 else f * 0.15 * float(np.median(w.pebble_radii))
 w.params = p
 w.step(0)
 r0, t = w.rebuilds, time.perf_counter()
