@@ -306,6 +306,37 @@ def test_cli_shear_runs_and_resumes(tmp_path, capsys):
     assert rc == 2 and "normal stress" in capsys.readouterr().err
 
 
+def test_cli_stop_by_sigterm_and_resume_on_other_threads(tmp_path, capsys):
+    import signal
+
+    from clumpcore import cli
+    args = ["shear", "--preset", "GB", "--scale", "0.1", "--samples", "50", "--shear-fraction", "0.03",
+            "--prep-checkpoint-steps", "4000"]
+    assert cli.main(args + ["--out", str(tmp_path / "ref")]) == 0
+    ref = json.loads((tmp_path / "ref" / "results.json").read_text())
+    calls = {"n": 0}
+    orig = DirectShear._step
+
+    def step(self, k):
+        orig(self, k)
+        calls["n"] += 1
+        if calls["n"] == 5:          # inside the rain
+            signal.raise_signal(signal.SIGTERM)
+
+    DirectShear._step = step
+    try:
+        rc = cli.main(args + ["--out", str(tmp_path / "run")])
+    finally:
+        DirectShear._step = orig
+    err = capsys.readouterr().err
+    assert rc == 3 and "stopped by SIGTERM" in err and "--resume" in err
+    assert sorted(os.listdir(tmp_path / "run" / "checkpoints")) == ["rain.h5"]
+    assert cli.main(["shear", "--out", str(tmp_path / "run"), "--resume", "--threads", "1"]) == 0
+    got = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert got["phi_p"] == ref["phi_p"] and got["n_consolidated"] == ref["n_consolidated"]
+    assert got["config"]["threads"] == 1 and got["steps"] == ref["steps"]
+
+
 def test_peak_on_an_analytic_curve():
     ux = np.linspace(0, 10, 1001)
     ratio = 0.5 + 0.3 * np.exp(-((ux - 4) / 1.0) ** 2)

@@ -118,8 +118,15 @@ void export_dem(pyb::module_& m) {
           "params", [](const World& w) { return w.params(); },
           [](World& w, const dem::Params& p) {
             p.check();
+            // the thread settings change no result: a change of them alone keeps the cached
+            // step, skin and guard (so that a resumed run on other threads stays bit-identical)
+            const dem::Params& o = w.params();
+            const bool threads_only = p.thickness == o.thickness && p.gravity == o.gravity &&
+                                      p.safety == o.safety && p.wall_safety == o.wall_safety && p.dt == o.dt &&
+                                      p.skin == o.skin && p.local_damping == o.local_damping &&
+                                      p.max_overlap == o.max_overlap && p.guard == o.guard;
             w.params() = p;
-            w.touch();
+            if (!threads_only) w.touch();
           })
       .def("add_disc",
            [](World& w, double x, double y, double r, double density) { return w.add_disc({x, y}, r, density); },
