@@ -328,11 +328,28 @@ def cmd_library(a) -> int:
             print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
                   f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
         check_output_file(a.path, "library path")
-        lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
-                                 seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
-                                 edge_margin=a.edge_margin, pattern=a.glob, min_d_px=a.min_d_px,
-                                 shape_check=a.shape_check,
-                                 roundness=params(**_param_overrides(a)))
+        executor, client = None, None
+        if a.scheduler:
+            try:
+                from distributed import Client
+            except ImportError:
+                raise ValueError("--scheduler needs Dask: pip install 'dask[distributed]'") from None
+            try:
+                client = Client(a.scheduler, timeout=a.scheduler_timeout)
+            except (OSError, TimeoutError) as e:
+                raise ValueError(f"--scheduler {a.scheduler}: cannot reach the Dask scheduler ({e})") from None
+            executor = client.get_executor()
+            print(f"building on the Dask cluster at {a.scheduler} "
+                  f"({len(client.scheduler_info()['workers'])} workers)", file=sys.stderr)
+        try:
+            lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
+                                     seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
+                                     edge_margin=a.edge_margin, pattern=a.glob, min_d_px=a.min_d_px,
+                                     shape_check=a.shape_check, executor=executor,
+                                     roundness=params(**_param_overrides(a)))
+        finally:
+            if client is not None:
+                client.close()
         rej = lib.rejected()
         if lib.shape_measured():
             miss = lib.shape_misses()
@@ -592,6 +609,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("path")
     b.add_argument("sources", nargs="*", help="real grain files or folders")
     b.add_argument("--synthetic", type=int, default=0, help="random synthetic grains")
+    b.add_argument("--scheduler", metavar="ADDRESS",
+                   help="build on a Dask distributed cluster (e.g. tcp://host:8786) instead of local processes")
+    b.add_argument("--scheduler-timeout", dest="scheduler_timeout", type=float, default=30.0,
+                   help="seconds to wait for the scheduler")
     b.add_argument("--targeted", type=int, default=0, help="more synthetic grains aimed at empty map cells")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--ar", type=float, default=0.995)
