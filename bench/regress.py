@@ -5,6 +5,7 @@
     .venv/bin/python bench/regress.py --record                         # store as bench/history/<version>.json
     .venv/bin/python bench/regress.py --quick --markdown               # the table for RESULTS.md
     .venv/bin/python bench/regress.py --report bench/history/0.6.0-quick.json --stored bench/history/0.3.0-quick.json
+    .venv/bin/python bench/regress.py --history          # regenerate RESULTS.md's tables of every stored run
 
 The suite (each item timed over --reps repeats; medians and spread; accuracy figures ride along):
 
@@ -341,6 +342,62 @@ def table(rows, cur, ref, how) -> str:
     return "\n".join(L)
 
 
+BEGIN, END = "<!-- regress-history:begin (bench/regress.py --history) -->", "<!-- regress-history:end -->"
+
+
+def _vkey(p: Path):
+    return [int(x) if x.isdigit() else 0 for x in p.stem.split("-")[0].split(".")]
+
+
+def history_table(quick: bool) -> str:
+    """Every stored run of one suite (quick or full) in bench/history/, side by side: each item's
+    median figure and every accuracy figure, by version."""
+    files = sorted((p for p in HISTORY.glob("*.json") if p.stem.endswith("-quick") == quick), key=_vkey)
+    runs = [json.loads(p.read_text()) for p in files]
+    if not runs:
+        return "(no stored runs)"
+    by_item: dict = {}                   # item -> its figures, in the order first seen
+    unit = {}
+    for run in runs:
+        for name, item in run["items"].items():
+            if "error" in item:
+                continue
+            keys = ["rate" if "rate" in item else "time_s"] + (["rate_1t"] if "rate_1t" in item else [])
+            keys += [k for k, v in item.items() if isinstance(v, (int, float)) and k not in ("wall_s", "grains", "N", "reps")]
+            have = by_item.setdefault(name, [])
+            have += [k for k in keys if k not in have]
+            unit.setdefault(name, item.get("unit", ""))
+    rows = [(name, k) for name, ks in by_item.items() for k in ks]
+
+    def cell(run, name, k):
+        item = run["items"].get(name)
+        if item is None or "error" in item or k not in item:
+            return "n/a"
+        v = item[k]
+        return f"{_stat(v)[0]:.4g}" if isinstance(v, list) else f"{v:.4g}"
+
+    head = "| item | figure | " + " | ".join(f"{r['version']} ({r.get('date', '?')})" for r in runs) + " |"
+    L = [f"{'Quick' if quick else 'Full'} suite, stored runs (`bench/history/*{'-quick' if quick else ''}.json`); each run "
+         "made at its own time (stored with --record), so time ratios across columns carry the machine's "
+         "noise between runs (the same-invocation comparisons are in the sections above); accuracy "
+         "figures compare exactly.",
+         "", head, "|" + "---|" * (len(runs) + 2)]
+    for name, k in rows:
+        u = unit.get(name, "") if k in ("rate", "rate_1t", "time_s") else ""
+        L.append(f"| {name} | {k}{f' ({u})' if u else ''} | " + " | ".join(cell(r, name, k) for r in runs) + " |")
+    return "\n".join(L)
+
+
+def update_results(path: Path) -> None:
+    """Replace the block between the history markers in RESULTS.md with the generated tables."""
+    text = path.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{path}: no {BEGIN} ... {END} block to fill")
+    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+    block = "\n\n" + history_table(True) + "\n\n" + history_table(False) + "\n\n"
+    path.write_text(text[:a] + block + text[b:])
+
+
 def newest_stored(version: str, quick: bool) -> Path | None:
     """The stored run of the same suite (quick or full) of the newest version in bench/history/
     (this version's own baseline when it has one, else the newest older one)."""
@@ -366,8 +423,14 @@ def main() -> int:
     ap.add_argument("--report", type=Path, metavar="HISTORY_JSON",
                     help="run nothing: the table of a stored run (bench/history/...) against --stored, "
                          "for RESULTS.md")
+    ap.add_argument("--history", action="store_true",
+                    help="run nothing: regenerate the tables of every stored run in bench/RESULTS.md")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.history:
+        update_results(HERE / "RESULTS.md")
+        print(history_table(True) + "\n\n" + history_table(False))
+        return 0
     if a.report:
         with open(a.report) as f:
             cur = json.load(f)
