@@ -279,7 +279,7 @@ void World::update_guard() {
          m[2] * sm * si, m[4] * sm * si, m[5] * si * si;
     return A;
   };
-#pragma omp parallel for schedule(dynamic, 256) num_threads(nthreads()) if (n >= params_.parallel_min)
+#pragma omp parallel for schedule(dynamic, 256) num_threads(nthreads()) if (par_)
   for (int b = 0; b < n; ++b) {
     double K[6] = {0, 0, 0, 0, 0, 0}, C[6] = {0, 0, 0, 0, 0, 0};
     auto add = [&](double k, double c, double nx, double ny, double ax, double ay) {
@@ -349,7 +349,7 @@ void World::update_guard() {
 
 void World::kick(double h) {
   const int n = n_bodies();
-#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (par_)
   for (int b = 0; b < n; ++b) {
     const double im = h / (mass_[b] * stab_[b]), ii = h / (inertia_[b] * stab_[b]);
     vel_[3 * b] += frc_[3 * b] * im;
@@ -360,7 +360,7 @@ void World::kick(double h) {
 
 void World::drift(double h) {
   const int n = 3 * n_bodies();
-#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (par_)
   for (int i = 0; i < n; ++i) pos_[i] += h * vel_[i];
   for (auto& w : walls_) {
     const Vec2 d = h * w.velocity;
@@ -371,12 +371,12 @@ void World::drift(double h) {
 void World::update_pebbles() {
   const int n = n_bodies();
   if (all_discs_) {
-#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n >= params_.parallel_min)
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (par_)
     for (int b = 0; b < n; ++b) world_[2 * b] = pos_[3 * b], world_[2 * b + 1] = pos_[3 * b + 1];
     return;
   }
   // the work is per pebble: a few hundred many-pebble clumps are worth both cores
-#pragma omp parallel for schedule(static) num_threads(nthreads()) if (n_pebbles() >= params_.parallel_min)
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (par_)
   for (int b = 0; b < n; ++b) {
     const double c = std::cos(pos_[3 * b + 2]), s = std::sin(pos_[3 * b + 2]);
     const double x = pos_[3 * b], y = pos_[3 * b + 1];
@@ -410,7 +410,7 @@ void World::rebuild_lists() {
   // bodies whose bounding discs come within the skin
   std::vector<double> bx(n), by(n);
   for (int b = 0; b < n; ++b) bx[b] = pos_[3 * b], by[b] = pos_[3 * b + 1];
-  const auto bodies = grid_.pairs(bx, by, reach_, skin, n >= params_.parallel_min ? nthreads() : 1);
+  const auto bodies = grid_.pairs(bx, by, reach_, skin, par_ ? nthreads() : 1);
 
   // pebble pairs of those bodies within the skin
   std::vector<int32_t> na, nb;
@@ -419,7 +419,7 @@ void World::rebuild_lists() {
     const int nt = nthreads();
     // pairs as (p << 32 | q) keys: sorted by (p, q) with one integer compare
     std::vector<std::vector<uint64_t>> part(nt);
-#pragma omp parallel num_threads(nt) if (nbp >= params_.parallel_min)
+#pragma omp parallel num_threads(nt) if (par_)
     {
       int tid = 0;
 #ifdef CLUMPCORE_OPENMP
@@ -477,7 +477,7 @@ void World::rebuild_lists() {
   // their finds are joined in thread order, the list a serial pass would make
   std::vector<int32_t> wa, wp;
   {
-    const int nt = n >= params_.parallel_min ? nthreads() : 1;
+    const int nt = par_ ? nthreads() : 1;
     std::vector<std::vector<int32_t>> part(nt);
     for (int w = 0; w < static_cast<int>(walls_.size()); ++w) {
       const Vec2 a = walls_[w].a, e = walls_[w].b;
@@ -511,12 +511,21 @@ void World::rebuild_lists() {
   pw_out_.assign(4 * pw_w_.size(), 0.0);
   pw_touch_.assign(pw_w_.size(), 0);
   rebuild_incidence();
+  update_parallel();
   update_guard();
 
   ref_pos_ = pos_;
   wall_ref_.resize(walls_.size());
   for (size_t w = 0; w < walls_.size(); ++w) wall_ref_[w] = walls_[w].a;
   lists_valid_ = true;
+}
+
+void World::update_parallel() {
+  // one decision per step for every loop: a step whose work (pebbles and listed pairs) is below
+  // parallel_min runs on one thread (a mix of parallel and serial loops costs more than either)
+  const long long work = static_cast<long long>(n_pebbles()) + static_cast<long long>(pp_a_.size()) +
+                         static_cast<long long>(pw_w_.size());
+  par_ = nthreads() > 1 && work >= params_.parallel_min;
 }
 
 void World::rebuild_incidence() {
@@ -535,7 +544,7 @@ void World::contact_forces(double h) {
 
   // pebble–pebble
 #pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad_pp) \
-    if (npp >= params_.parallel_min)
+    if (par_)
   for (int k = 0; k < npp; ++k) {
     const int p = pp_a_[k], q = pp_b_[k];
     double* out = &pp_out_[4 * k];
@@ -571,7 +580,7 @@ void World::contact_forces(double h) {
   // pebble–wall
   const int npw = static_cast<int>(pw_w_.size());
 #pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad_pw) \
-    if (npw >= params_.parallel_min)
+    if (par_)
   for (int k = 0; k < npw; ++k) {
     const Wall& wl = walls_[pw_w_[k]];
     const int p = pw_p_[k], i = owner_[p];
@@ -647,8 +656,7 @@ void World::body_forces() {
   const int n = n_bodies();
   const Vec2 g = params_.gravity;
   const double ld = params_.local_damping;
-  const long long work = n + static_cast<long long>(inc_.size()) + static_cast<long long>(winc_.size());
-#pragma omp parallel for schedule(static) num_threads(nthreads()) if (work >= params_.parallel_min)
+#pragma omp parallel for schedule(static) num_threads(nthreads()) if (par_)
   for (int b = 0; b < n; ++b) {
     double fx = mass_[b] * g.x(), fy = mass_[b] * g.y(), tz = 0;
     for (int e = inc_first_[b]; e < inc_first_[b + 1]; ++e) {
@@ -694,7 +702,7 @@ void World::check_state() {
   int bad = INT_MAX, out = INT_MAX;
   const Vec2 lo = lo_, hi = hi_;
 #pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad, out) \
-    if (n >= params_.parallel_min)
+    if (par_)
   for (int b = 0; b < n; ++b) {
     const double* x = &pos_[3 * b];
     const double* v = &vel_[3 * b];
@@ -720,6 +728,7 @@ void World::check_state() {
 
 void World::prepare() {
   params_.check();
+  update_parallel();
   if (n_bodies() == 0) throw InputError("world: no bodies to simulate");
   dt();
   if (!(dt_ > 0)) throw InputError("world: no finite time step (check masses and stiffness)");

@@ -44,7 +44,8 @@ struct Params {
                                  // and lever arms) give a mode faster than guard · its stable
                                  // step gets its inertia scaled until stable (0: off)
   int threads = 0;               // OpenMP threads; 0: all
-  int parallel_min = 2048;       // loops shorter than this run on one thread (same results)
+  int parallel_min = 8192;       // a step whose work (pebbles + listed pairs) is below this runs on
+                                 // one thread (same results)
   void check() const;
 };
 
@@ -178,6 +179,8 @@ class World {
   bool dt_valid_ = false, forces_valid_ = false, lists_valid_ = false, all_discs_ = true;
   mutable bool initial_eval_ = false;  // inside the force evaluation of a state as placed
   bool skin_valid_ = false;
+  bool par_ = false;             // this step's loops run on nthreads() (update_parallel)
+  void update_parallel();
   bool guard_valid_ = false;
   long long step_ = 0, rebuilds_ = 0;
   double time_ = 0;
