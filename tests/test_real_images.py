@@ -163,3 +163,32 @@ def test_lengths_in_mm_with_a_pixel_size():
     assert row["area_mm2"] == pytest.approx(m.area * 0.0004)
     with pytest.raises(ValueError, match="pixel size"):
         m.row(pixel_size_mm=0)
+
+
+def test_label_bounding_boxes_from_row_runs_match_a_brute_force():
+    # random overlapping rectangles and discs with large, sparse label values, some against the
+    # left and right edges and some in several pieces: every label's box as np.nonzero sees it
+    rng = np.random.default_rng(3)
+    h, w = 90, 130
+    lab = np.zeros((h, w), np.int32)
+    for k in range(40):
+        val = int(rng.integers(1, 2 ** 31 - 1))
+        x0, y0 = int(rng.integers(-5, w - 5)), int(rng.integers(0, h - 5))
+        if k % 2:
+            lab[y0:y0 + int(rng.integers(3, 25)), max(0, x0):x0 + int(rng.integers(3, 40))] = val
+        else:
+            lab[disc(lab.shape, x0, y0, rng.uniform(3, 14))] = val
+    gs = grains_from_labels(lab, "rand", min_area=1, edge_margin=2)
+    found = {g.label: g for g in gs.grains}
+    refused = {lab_: r for _, lab_, r in gs.skipped if "edge" in r or "border" in r}
+    for val in np.unique(lab[lab > 0]):
+        ys, xs = np.nonzero(lab == val)
+        box = (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
+        near = box[0] < 2 or box[1] < 2 or box[2] > w - 2 or box[3] > h - 2
+        assert (int(val) in refused) == near, (val, box)
+        if not near and int(val) in found:
+            g = found[int(val)]
+            # the grain kept (the largest piece) lies inside the label's box
+            bx, by, bw, bh = g.bbox
+            assert box[0] <= bx and box[1] <= by and bx + bw <= box[2] and by + bh <= box[3]
+    assert len(found) > 5 and len(refused) > 3

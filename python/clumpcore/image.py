@@ -354,16 +354,24 @@ def grains_from_labels(labels: np.ndarray, source: str = "", min_area: float = 1
     _check_min_area(min_area)
     edge_margin = _check_edge_margin(edge_margin)
     h, w = lab.shape
-    ys, xs = np.nonzero(lab)
     out = GrainSet()
-    if ys.size == 0:
+    # bounding boxes from the runs of equal labels along each row (far fewer than pixels):
+    # a run starts where the label changes, ends before the next start
+    change = np.ones((h, w), bool)
+    change[:, 1:] = lab[:, 1:] != lab[:, :-1]
+    ry, rx = np.nonzero(change)                      # run starts, row by row
+    v = lab[ry, rx]
+    nxt = np.r_[rx[1:], 0]
+    end = np.where(np.r_[ry[1:] == ry[:-1], False], nxt, w) - 1    # last pixel of each run
+    keep = v != 0
+    if not keep.any():
         return out
-    v = lab[ys, xs]
+    v, ry, rx, end = v[keep], ry[keep], rx[keep], end[keep]
     order = np.argsort(v, kind="stable")
-    v, ys, xs = v[order], ys[order], xs[order]
+    v, ry, rx, end = v[order], ry[order], rx[order], end[order]
     starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
-    y0s, y1s = np.minimum.reduceat(ys, starts), np.maximum.reduceat(ys, starts)
-    x0s, x1s = np.minimum.reduceat(xs, starts), np.maximum.reduceat(xs, starts)
+    y0s, y1s = np.minimum.reduceat(ry, starts), np.maximum.reduceat(ry, starts)
+    x0s, x1s = np.minimum.reduceat(rx, starts), np.maximum.reduceat(end, starts)
     for i, st in enumerate(starts):
         val = int(v[st])
         x0, y0, x1, y1 = int(x0s[i]), int(y0s[i]), int(x1s[i]), int(y1s[i])
