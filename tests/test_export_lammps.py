@@ -37,12 +37,13 @@ def test_molecule_file_round_trip(tmp_path):
     assert back["inertia"] == [1.75e-14, 1.75e-14, 3.5e-14, 0, 0, 0]
 
 
-def test_refuses_walls_lammps_planes_cannot_hold(tmp_path):
+@pytest.mark.parametrize("to", [export.to_lammps, export.to_yade])
+def test_refuses_walls_lammps_and_yade_planes_cannot_hold(tmp_path, to):
     w = dem.World()
     w.add_wall((0, 0), (1e-3, 1e-3))
     w.add_disc(0.5e-3, 2e-3, 1e-4)
     with pytest.raises(ValueError, match="wall 0 is neither horizontal nor vertical"):
-        export.to_lammps(w, tmp_path)
+        to(w, tmp_path)
 
 
 def run_lammps(folder, ranks=1):

@@ -40,8 +40,8 @@ def test_liggghts_takes_our_mass_inertia_and_centre_and_stays_2d(tmp_path):
     r = subprocess.run([LIGGGHTS, "-in", "in.liggghts"], cwd=tmp_path, capture_output=True, text=True,
                        timeout=300, env=dict(os.environ, OMP_NUM_THREADS="1"))
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
-    bodies = export.read_liggghts_dump(tmp_path / "bodies.dump")
-    spheres = export.read_liggghts_dump(tmp_path / "spheres.dump")
+    bodies = export.read_dump(tmp_path / "bodies.dump")
+    spheres = export.read_dump(tmp_path / "spheres.dump")
     frames = [f for f in bodies if len(f["rows"])]
     assert len(frames) >= 2 and frames[-1]["step"] == 40
     rows = frames[-1]["rows"]                     # type, mass, I1 I2 I3, xcm

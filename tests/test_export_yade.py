@@ -29,14 +29,6 @@ def scene():
     return w
 
 
-def test_refuses_walls_yade_planes_cannot_hold(tmp_path):
-    w = dem.World()
-    w.add_wall((0, 0), (1e-3, 1e-3))
-    w.add_disc(0.5e-3, 2e-3, 1e-4)
-    with pytest.raises(ValueError, match="wall 0 is neither horizontal nor vertical"):
-        export.to_yade(w, tmp_path)
-
-
 @pytest.mark.skipif(YADE is None, reason="YADE not installed (apt-get install yade)")
 def test_yade_reads_our_mass_centre_and_inertia_and_falls_alike(tmp_path):
     w = scene()

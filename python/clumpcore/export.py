@@ -25,7 +25,7 @@ import numpy as np
 
 from ._io import atomic_output
 
-__all__ = ["to_yade", "to_liggghts", "specimen_templates", "read_liggghts_dump", "write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
+__all__ = ["to_yade", "to_liggghts", "specimen_templates", "read_dump", "write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
            "lammps_molecule", "read_lammps_molecule", "read_lammps_bodies_dump",
            "specimen_to_json", "world_to_csv", "world_to_json", "read_circles_csv"]
 
@@ -309,6 +309,31 @@ def _shares(local: np.ndarray, r: np.ndarray, mass: float) -> np.ndarray:
     return m
 
 
+def _scene(world, who: str):
+    """The arrays an exporter needs from a World (pebbles, bodies) and its walls as axis-aligned
+    planes [(axis 0: x = value, 1: y = value, value)], refusing moving or slanted walls."""
+    from types import SimpleNamespace
+
+    world.step(0)
+    sc = SimpleNamespace(pts=np.asarray(world.pebble_positions, float), rad=np.asarray(world.pebble_radii, float),
+                         body=np.asarray(world.pebble_body), local=np.asarray(world.pebble_local, float),
+                         pos=np.asarray(world.positions, float), vel=np.asarray(world.velocities, float),
+                         mass=np.asarray(world.masses, float), inertia=np.asarray(world.inertias, float),
+                         walls=np.asarray(world.wall_points(), float).reshape(-1, 4), planes=[])
+    wv = np.asarray(world.wall_velocities(), float).reshape(-1, 2)
+    for k, (x0, y0, x1, y1) in enumerate(sc.walls):
+        if np.any(wv[k] != 0):
+            raise ValueError(f"{who} export: wall {k} moves; only fixed walls are exported")
+        if x0 == x1:
+            sc.planes.append((0, float(x0)))
+        elif y0 == y1:
+            sc.planes.append((1, float(y0)))
+        else:
+            raise ValueError(f"{who} export: wall {k} is neither horizontal nor vertical; "
+                             "only axis-aligned walls (a box) are exported")
+    return sc
+
+
 def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
     """A World as a LAMMPS run: ``clumps.data`` (every pebble a sphere, molecule = its body),
     ``bodies.infile`` (each body's exact-union mass, centre of mass and inertia, given to
@@ -324,27 +349,11 @@ def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
     vertical segments (an add_box); other walls are refused with their index."""
     folder = os.fspath(folder)
     os.makedirs(os.path.join(folder, "mol"), exist_ok=True)
-    world.step(0)
-    pts = np.asarray(world.pebble_positions, float)
-    rad = np.asarray(world.pebble_radii, float)
-    body = np.asarray(world.pebble_body)
-    local = np.asarray(world.pebble_local, float)
-    pos = np.asarray(world.positions, float)
-    vel = np.asarray(world.velocities, float)
-    mass, inertia = np.asarray(world.masses, float), np.asarray(world.inertias, float)
-    walls = np.asarray(world.wall_points(), float).reshape(-1, 4)
-    wv = np.asarray(world.wall_velocities(), float).reshape(-1, 2)
-    xplanes, yplanes = set(), set()
-    for k, (x0, y0, x1, y1) in enumerate(walls):
-        if np.any(wv[k] != 0):
-            raise ValueError(f"LAMMPS export: wall {k} moves; only fixed walls are exported")
-        if x0 == x1:
-            xplanes.add(float(x0))
-        elif y0 == y1:
-            yplanes.add(float(y0))
-        else:
-            raise ValueError(f"LAMMPS export: wall {k} is neither horizontal nor vertical; "
-                             "only axis-aligned walls (a box) are exported")
+    sc = _scene(world, "LAMMPS")
+    pts, rad, body, local, pos, vel = sc.pts, sc.rad, sc.body, sc.local, sc.pos, sc.vel
+    mass, inertia, walls = sc.mass, sc.inertia, sc.walls
+    xplanes = {v for axis, v in sc.planes if axis == 0}
+    yplanes = {v for axis, v in sc.planes if axis == 1}
     if not xplanes and not yplanes:
         raise ValueError("LAMMPS export: the scene has no walls")
     t = world.params.thickness
@@ -419,21 +428,8 @@ def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
 def read_lammps_bodies_dump(path) -> list:
     """[{step, rows}] from the ``compute rigid/local`` dump of :func:`to_lammps`: each row the
     body's molecule ID (our body index + 1), mass, x, y, vx, vy and principal inertias, by ID."""
-    with open(os.fspath(path)) as f:
-        lines = f.read().splitlines()
-    out, i = [], 0
-    while i < len(lines):
-        if lines[i].startswith("ITEM: TIMESTEP"):
-            step, n = int(lines[i + 1]), int(lines[i + 3])
-            j = i + 4
-            while not lines[j].startswith("ITEM: ENTRIES"):
-                j += 1
-            rows = np.array([[float(v) for v in lines[j + 1 + k].split()] for k in range(n)]).reshape(n, -1)
-            out.append({"step": step, "rows": rows[np.argsort(rows[:, 0])] if n else rows})
-            i = j + 1 + n
-        else:
-            i += 1
-    return out
+    return [{"step": f["step"], "rows": f["rows"][np.argsort(f["rows"][:, 0])] if len(f["rows"]) else f["rows"]}
+            for f in read_dump(path)]
 
 
 # ---- YADE -------------------------------------------------------------------------------------
@@ -527,28 +523,11 @@ def to_yade(world, folder, steps: int = 0) -> dict:
     are refused with their index."""
     folder = os.fspath(folder)
     os.makedirs(folder, exist_ok=True)
-    world.step(0)
-    rad = np.asarray(world.pebble_radii, float)
-    body = np.asarray(world.pebble_body)
-    local = np.asarray(world.pebble_local, float)
-    pts = np.asarray(world.pebble_positions, float)
-    pos = np.asarray(world.positions, float)
-    vel = np.asarray(world.velocities, float)
-    mass, inertia = np.asarray(world.masses, float), np.asarray(world.inertias, float)
-    walls = np.asarray(world.wall_points(), float).reshape(-1, 4)
-    wv = np.asarray(world.wall_velocities(), float).reshape(-1, 2)
-    planes = []
+    sc = _scene(world, "YADE")
+    pts, rad, body, local, pos, vel, mass, inertia = sc.pts, sc.rad, sc.body, sc.local, sc.pos, sc.vel, sc.mass, sc.inertia
     centre = pts.mean(axis=0) if len(pts) else np.zeros(2)
-    for k, (x0, y0, x1, y1) in enumerate(walls):
-        if np.any(wv[k] != 0):
-            raise ValueError(f"YADE export: wall {k} moves; only fixed walls are exported")
-        if x0 == x1:
-            planes.append([0, float(x0), 1 if centre[0] > x0 else -1])
-        elif y0 == y1:
-            planes.append([1, float(y0), 1 if centre[1] > y0 else -1])
-        else:
-            raise ValueError(f"YADE export: wall {k} is neither horizontal nor vertical; "
-                             "only axis-aligned walls (a box) are exported")
+    # a YADE wall pushes towards its sense: the side the bodies are on
+    planes = [[axis, v, 1 if centre[axis] > v else -1] for axis, v in sc.planes]
     t = world.params.thickness
     mp, mw = world.material("particle"), world.material("wall")
     m_med = float(np.median(mass))
@@ -612,7 +591,7 @@ def to_liggghts(templates, folder, box, thickness: float = 1e-3, steps: int = 0,
     places them itself: the mix, not the arrangement, is what LIGGGHTS takes). The run dumps each
     body's template type, mass, inertia and centre of mass (``bodies.dump``) and its spheres
     (``spheres.dump``) every ``dump_every`` steps (default: at the start and the end;
-    ``read_liggghts_dump`` reads them).
+    ``read_dump`` reads them).
 
     ``templates``: dicts with circles (m, x y r about the centre of mass), mass (kg), inertia
     (about z, kg m²) and count (see ``specimen_templates``); a one-circle body is written as two
@@ -680,8 +659,8 @@ def to_liggghts(templates, folder, box, thickness: float = 1e-3, steps: int = 0,
     return {"folder": folder, "templates": len(templates), "bodies": total, "restitution": e, "steps": int(steps)}
 
 
-def read_liggghts_dump(path) -> list:
-    """[{step, columns, rows}] of a LIGGGHTS (or LAMMPS) text dump, local or per atom."""
+def read_dump(path) -> list:
+    """[{step, columns, rows}] of a LAMMPS or LIGGGHTS text dump, local or per atom."""
     with open(os.fspath(path)) as f:
         lines = f.read().splitlines()
     out, i = [], 0
