@@ -59,12 +59,12 @@ def one(name: str, cfg: ShearConfig, work: Path, library, progress: bool) -> dic
     else:
         t0 = time.perf_counter()
         if (out / "checkpoints").exists():
-            ds = run_test(None, out=str(out), resume=True, progress=progress, threads=THREADS[0])
+            run_test(None, out=str(out), resume=True, progress=progress, threads=THREADS[0])
         else:
             out.mkdir(parents=True, exist_ok=True)
             if THREADS[0] is not None:
                 cfg.threads = THREADS[0]
-            ds = run_test(cfg, out=str(out), library=library, progress=progress)
+            run_test(cfg, out=str(out), library=library, progress=progress)
         with open(res) as f:
             r = json.load(f)
         r["this_run_s"] = time.perf_counter() - t0
@@ -128,7 +128,7 @@ def critical_section(scale: float, library) -> list:
         ds = DirectShear(spec, cfg, progress=False, psd=psd)
         w = ds.build_world()
         m, inertia = w.masses, w.inertias
-        loc, rad, own = w.pebble_local, w.pebble_radii, w.pebble_body
+        loc, own = w.pebble_local, w.pebble_body
         arm = np.zeros(w.n_bodies)
         np.maximum.at(arm, own, np.hypot(loc[:, 0], loc[:, 1]))
         mq = 1 + m * arm ** 2 / inertia         # rotation's share of a contact's effective mass

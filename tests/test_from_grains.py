@@ -1,7 +1,6 @@
 """A specimen from a user's grain images: sizes in mm from the pixel size, the area-weighted
 size curve, the fitted (R, S) distribution, and the CLI path to a direct shear."""
 import json
-import math
 import os
 
 import cv2

@@ -1,5 +1,4 @@
 """Clump library: build, round trip, queries, corruption, resumable and atomic builds."""
-import os
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor

@@ -1,7 +1,6 @@
 """The paper's parametric study: presets, the library's supply of each soil and its targeted
 extension, the trend verdicts, and the resumable study command on a small disc box."""
 import json
-import math
 import os
 
 import numpy as np

@@ -229,8 +229,6 @@ def save_checkpoint(world: "World", path, attrs: dict | None = None, arrays: dic
     """See ``World.save_checkpoint``; the file is read back by ``load_checkpoint``."""
     import json
 
-    import h5py
-
     from . import __version__
     from ._io import atomic_h5, json_default
 

@@ -86,8 +86,6 @@ class Specimen:
 
     def save(self, path) -> None:
         """HDF5, written to a temporary file and renamed into place."""
-        import h5py
-
         from ._io import atomic_h5
 
         with atomic_h5(path) as f:

@@ -160,10 +160,10 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
             err_path = os.path.join(d, "error.json")
             try:
                 if os.path.isdir(os.path.join(d, "checkpoints")):
-                    ds = run_test(None, out=d, resume=True, progress=progress)
+                    run_test(None, out=d, resume=True, progress=progress)
                 else:
-                    ds = run_test(cfg, out=d, library=None if PRESETS[soil].get("discs") else lib,
-                                  progress=progress)
+                    run_test(cfg, out=d, library=None if PRESETS[soil].get("discs") else lib,
+                             progress=progress)
                 if os.path.exists(err_path):
                     os.unlink(err_path)
                 with open(res_path) as f:

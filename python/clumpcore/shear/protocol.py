@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
-from .. import _core, dem
+from .. import dem
 from .._io import atomic_output, isatty, json_default as _json_default
 from .analysis import peak
 from .apparatus import ShearBox, add_cap, build_box, escaped, porosity
