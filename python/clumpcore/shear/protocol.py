@@ -101,7 +101,7 @@ class ShearConfig:
     rain_gravity: float = 100.0          # gravity boost while raining
     rain_damping: float = 0.0            # local damping while raining (it slows the fall)
     rain_energy: float = 0.01            # raining ends when KE < this x M g_rain H/2
-    rain_skin: float = 3.0               # neighbour-list skin while raining, x the engine's (fast bodies: fewer rebuilds)
+    rain_skin: float = 3.0               # largest neighbour-list skin while raining, x the engine's (fast bodies: fewer rebuilds)
     prep_damping: float = 0.0            # local damping while consolidating (0.7 is 4x slower, looser)
     eq_ratio: float = 1e-3               # consolidation: unbalanced ratio below this ...
     eq_stress_tol: float = 0.01          # ... and cap stress within this of sigma ...
@@ -275,11 +275,29 @@ class DirectShear:
         p = self.world.params
         p.gravity, p.local_damping = (0.0, -_G * self.cfg.rain_gravity), self.cfg.rain_damping
         # falling bodies use a short skin up in a few steps: a longer one rebuilds the lists
-        # less often for a few more listed pairs (bench/bench_rain.py)
-        p.skin = self.cfg.rain_skin * self.world.skin_used
+        # less often for a few more listed pairs (bench/bench_rain.py); _rain adapts it
+        self.info.update(taken_rain=0, rain_peak_ke=0.0, skin_auto=float(self.world.skin_used))
+        p.skin = self.cfg.rain_skin * self.info["skin_auto"]
         self.world.params = p
-        self.info.update(taken_rain=0, rain_peak_ke=0.0)
         self.stage = "raining"
+
+    def _adapt_rain_skin(self) -> None:
+        """The skin for the fastest body to need about 10 steps to use up half of it, between the
+        engine's own and rain_skin times it: long while bodies fall fast, the engine's once the
+        pile settles (a long skin then only lists more pairs). Changed only by more than 25 %."""
+        w, auto = self.world, self.info.get("skin_auto")
+        if not auto:     # a checkpoint of a test that started raining before the skin adapted
+            if not w.params.skin > 0:
+                return
+            auto = self.info["skin_auto"] = w.params.skin / self.cfg.rain_skin
+        v = w.velocities
+        vmax = float(np.max(np.hypot(v[:, 0], v[:, 1]))) if len(v) else 0.0
+        want = min(max(2 * 10 * vmax * float(w.dt), auto), self.cfg.rain_skin * auto)
+        p = w.params
+        have = p.skin if p.skin > 0 else auto
+        if abs(want - have) > 0.25 * have:
+            p.skin = want
+            w.params = p
 
     def build_world(self) -> dem.World:
         """The world of the placed specimen in the box, before raining (``self.world``)."""
@@ -330,6 +348,7 @@ class DirectShear:
         v_impact = math.sqrt(2 * _G * c.rain_gravity * H)
 
         def landed():
+            self._adapt_rain_skin()
             ke = w.kinetic_energy()
             self.info["rain_peak_ke"] = max(self.info["rain_peak_ke"], ke)
             if not (self.info["rain_peak_ke"] > 10 * c.rain_energy * scale and ke < c.rain_energy * scale):
