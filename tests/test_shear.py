@@ -208,6 +208,50 @@ def test_a_killed_preparation_resumes_bit_identically(consolidated, tmp_path):
     assert again.info["wall_s_prepare"] > 0 and again.info["cpu_s_consolidate"] > 0
 
 
+def test_rain_skin_follows_the_fastest_body_within_its_bounds(consolidated):
+    # the rule on a world whose velocities are set by hand: the fastest body needs about 10
+    # steps to use up half the skin; the engine's own skin at least, rain_skin x it at most
+    ds = load(consolidated)
+    w, cfg = ds.world, ds.cfg
+    auto = w.skin_used
+    ds.info["skin_auto"] = auto
+    p = w.params
+    p.skin = 0.0
+    w.params = p
+
+    def skin_at(v):
+        w.velocities[:] = 0.0
+        w.velocities[0, 0] = v
+        ds._adapt_rain_skin()
+        return w.params.skin if w.params.skin > 0 else auto
+
+    dt = w.dt
+    assert skin_at(100 * auto / dt) == pytest.approx(cfg.rain_skin * auto)     # capped
+    assert skin_at(0.0) == pytest.approx(auto)                                # floored
+    assert skin_at(2 * auto / (20 * dt)) == pytest.approx(2 * auto)           # 10 steps to half
+    assert skin_at(2.1 * auto / (20 * dt)) == pytest.approx(2 * auto)         # within 25 %: kept
+    # a whole rain: every skin within the bounds, the engine's own again after it
+    cfg2 = disc_cfg()
+    spec, psd = make_shear_specimen(cfg2)
+    ds2 = DirectShear(spec, cfg2, progress=False, psd=psd)
+    seen = []
+    orig = DirectShear._adapt_rain_skin
+
+    def spy(self):
+        orig(self)
+        seen.append(self.world.params.skin)
+
+    DirectShear._adapt_rain_skin = spy
+    try:
+        ds2.prepare()
+    finally:
+        DirectShear._adapt_rain_skin = orig
+    a2 = ds2.info["skin_auto"]
+    assert seen and all(a2 * (1 - 1e-12) <= s <= cfg2.rain_skin * a2 * (1 + 1e-12) for s in seen)
+    ds2.world.step(0)
+    assert ds2.world.params.skin == 0.0 and ds2.world.skin_used == pytest.approx(a2, rel=1e-12)
+
+
 def test_sigterm_stops_at_a_chunk_end_and_resumes_bit_identically(sheared, consolidated, tmp_path):
     import signal
 
