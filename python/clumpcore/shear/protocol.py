@@ -101,6 +101,7 @@ class ShearConfig:
     rain_gravity: float = 100.0          # gravity boost while raining
     rain_damping: float = 0.0            # local damping while raining (it slows the fall)
     rain_energy: float = 0.01            # raining ends when KE < this x M g_rain H/2
+    rain_settle_checks: int = 25          # ... or when KE has stayed that low for this many checks (skaters on a frictionless pile)
     rain_skin: float = 3.0               # largest neighbour-list skin while raining, x the engine's (fast bodies: fewer rebuilds)
     prep_damping: float = 0.0            # local damping while consolidating (0.7 is 4x slower, looser)
     eq_ratio: float = 1e-3               # consolidation: unbalanced ratio below this ...
@@ -156,7 +157,7 @@ class ShearConfig:
             raise ValueError(f"friction_consolidate must be >= 0, got {self.friction_consolidate}")
         if not (isinstance(self.vtk_every, int) and self.vtk_every >= 0):
             raise ValueError(f"vtk_every must be an integer >= 0 steps (0: no snapshots), got {self.vtk_every!r}")
-        for name in ("eq_window", "check_steps", "samples", "checkpoints", "max_prep_steps"):
+        for name in ("eq_window", "check_steps", "samples", "checkpoints", "max_prep_steps", "rain_settle_checks"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if not (isinstance(self.prep_checkpoint_steps, int) and self.prep_checkpoint_steps >= 0):
@@ -276,7 +277,7 @@ class DirectShear:
         p.gravity, p.local_damping = (0.0, -_G * self.cfg.rain_gravity), self.cfg.rain_damping
         # falling bodies use a short skin up in a few steps: a longer one rebuilds the lists
         # less often for a few more listed pairs (bench/bench_rain.py); _rain adapts it
-        self.info.update(taken_rain=0, rain_peak_ke=0.0, skin_auto=float(self.world.skin_used))
+        self.info.update(taken_rain=0, rain_peak_ke=0.0, rain_low_checks=0, skin_auto=float(self.world.skin_used))
         p.skin = self.cfg.rain_skin * self.info["skin_auto"]
         self.world.params = p
         self.stage = "raining"
@@ -340,7 +341,8 @@ class DirectShear:
 
     def _rain(self) -> None:
         """Rain (or go on raining, after a resume) until the fall's kinetic energy has come and
-        gone and nothing still flies."""
+        gone and nothing still flies, or the energy has stayed low for rain_settle_checks checks
+        (``info["rain_end"]`` says which)."""
         c, w = self.cfg, self.world
         H = c.box[1]
         # the pile's potential energy scale under the raining gravity
@@ -352,9 +354,25 @@ class DirectShear:
             ke = w.kinetic_energy()
             self.info["rain_peak_ke"] = max(self.info["rain_peak_ke"], ke)
             if not (self.info["rain_peak_ke"] > 10 * c.rain_energy * scale and ke < c.rain_energy * scale):
+                self.info["rain_low_checks"] = 0
                 return False
             v = w.velocities
-            return float(np.max(np.hypot(v[:, 0], v[:, 1]))) < 0.02 * v_impact
+            speed = np.hypot(v[:, 0], v[:, 1])
+            if float(np.max(speed)) < 0.02 * v_impact:
+                self.info["rain_end"] = "at rest: no body faster than 2 % of the impact speed"
+                return True
+            # a few bodies can skate on a frictionless pile for as long as one waits: the pile
+            # is down once its energy has stayed low for rain_settle_checks checks in a row (the
+            # cap then comes down on the skaters)
+            self.info["rain_low_checks"] = self.info.get("rain_low_checks", 0) + 1
+            if self.info["rain_low_checks"] >= c.rain_settle_checks:
+                fast = int(np.count_nonzero(speed >= 0.02 * v_impact))
+                self.info["rain_end"] = (f"kinetic energy below {c.rain_energy:g} x M g H/2 for "
+                                         f"{c.rain_settle_checks} checks; {fast} bodies still faster than "
+                                         f"2 % of the impact speed (up to {float(np.max(speed)):.3g} m/s)")
+                self.info["rain_fast_bodies"] = fast
+                return True
+            return False
 
         def state():
             v = w.velocities
@@ -660,6 +678,7 @@ class DirectShear:
                    "coordination_consolidated": self.info["coordination_consolidated"],
                    "guard": c.guard,
                    "cpu_s": {k: self.info.get(f"cpu_s_{k}") for k in ("prepare", "consolidate", "shear")},
+                   "rain_end": self.info.get("rain_end"),
                    **{k: self.info.get(k) for k in ("guard_bodies_consolidated", "guard_max_consolidated",
                                                      "guard_bodies_shear_max", "guard_max_shear")}})
 
