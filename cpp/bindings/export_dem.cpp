@@ -151,16 +151,21 @@ void export_dem(pyb::module_& m) {
            pyb::arg("walls"), pyb::arg("direction"), pyb::arg("target"), pyb::arg("length"),
            pyb::arg("alpha") = 0.5, pyb::arg("vmax") = 0.1, pyb::arg("ki") = 0.0)
       .def("set_servo",
-           [](World& w, int i, std::optional<double> target, std::optional<bool> active) {
+           [](World& w, int i, std::optional<double> target, std::optional<bool> active, std::optional<double> vmax) {
              if (i < 0 || i >= static_cast<int>(w.servos_.size())) throw InputError("no servo " + std::to_string(i));
              auto& s = w.servos_[i];
              if (target) {
                if (!(*target >= 0) || !std::isfinite(*target)) throw InputError("servo: target stress must be >= 0");
                s.target = *target;
              }
+             if (vmax) {
+               if (!(*vmax > 0) || !std::isfinite(*vmax)) throw InputError("servo: vmax must be > 0");
+               s.vmax = *vmax;
+             }
              if (active) s.active = *active;
            },
-           pyb::arg("index"), pyb::arg("target") = pyb::none(), pyb::arg("active") = pyb::none())
+           pyb::arg("index"), pyb::arg("target") = pyb::none(), pyb::arg("active") = pyb::none(),
+           pyb::arg("vmax") = pyb::none())
       .def("servo_stress", [](const World& w) {
         std::vector<double> s;
         for (const auto& x : w.servos_) s.push_back(x.stress);

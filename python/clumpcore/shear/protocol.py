@@ -115,6 +115,7 @@ class ShearConfig:
     checkpoints: int = 10                # checkpoints during the shear
     vtk_every: int = 0                   # VTK snapshots (DIR/vtk, ParaView) every so many steps (0: none)
     cap_vmax: float = 0.25               # servo speed limit (m/s)
+    cap_approach: float = 2.5            # the cap's speed limit until it first carries load (m/s)
     cap_alpha: float = 0.5               # servo relaxation factor (0, 1]
     cap_ki: float = 0.01                 # servo integral action (follows dilation without lag)
     threads: int = 0
@@ -125,7 +126,7 @@ class ShearConfig:
             raise ValueError(f"state must be 'dense' or 'loose', got {self.state!r}")
         pos = ("scale", "sigma_kpa", "inertial", "thickness_mm", "shear_fraction", "band_d50", "density",
                "modulus", "wall_modulus", "kappa", "rain_gravity", "safety", "eq_ratio", "eq_stress_tol",
-               "window_fraction", "cap_vmax", "rain_energy", "rain_skin")
+               "window_fraction", "cap_vmax", "cap_approach", "rain_energy", "rain_skin")
         for name in pos:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -398,19 +399,27 @@ class DirectShear:
         if self.stage == "prepared":
             t0, c0 = time.perf_counter(), time.process_time()
             y = float(np.max(w.pebble_positions[:, 1] + w.pebble_radii)) + 0.02 * self.info["d50_mm"] * 1e-3
-            add_cap(w, box, y, sigma, alpha=c.cap_alpha, vmax=c.cap_vmax, ki=c.cap_ki)
+            add_cap(w, box, y, sigma, alpha=c.cap_alpha, vmax=max(c.cap_approach, c.cap_vmax), ki=c.cap_ki)
             p = w.params
             p.local_damping, p.guard = c.prep_damping, c.guard
             w.params = p
             w.record_every = c.check_steps
             self.info.update(wall_s_consolidate=time.perf_counter() - t0, cpu_s_consolidate=time.process_time() - c0,
-                             taken_consolidate=0, consolidate_hold=0)
+                             taken_consolidate=0, consolidate_hold=0, cap_landed=False)
             self.stage = "consolidating"
 
         def stress():
             return w.record()["wall_mean"][-1, box.cap, 1] / (box.length * w.params.thickness)
 
         def done():
+            # the cap comes down at cap_approach until it first carries a twentieth of sigma (it
+            # starts above the highest body, which may be one skating well above the pile)
+            if not self.info.get("cap_landed"):
+                landed = stress() >= 0.05 * sigma
+                w.set_servo(box.servo, vmax=c.cap_vmax if landed else max(c.cap_approach, c.cap_vmax))
+                self.info["cap_landed"] = bool(landed)
+                if landed:
+                    self.info["cap_landed_step"] = int(w.steps_done)
             ok = w.unbalanced_ratio() < c.eq_ratio and abs(stress() - sigma) <= c.eq_stress_tol * sigma
             self.info["consolidate_hold"] = self.info["consolidate_hold"] + 1 if ok else 0
             return self.info["consolidate_hold"] >= c.eq_window
