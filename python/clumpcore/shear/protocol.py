@@ -412,10 +412,11 @@ class DirectShear:
             return w.record()["wall_mean"][-1, box.cap, 1] / (box.length * w.params.thickness)
 
         def done():
-            # the cap comes down at cap_approach until it first carries a twentieth of sigma (it
-            # starts above the highest body, which may be one skating well above the pile)
+            # the cap comes down at cap_approach until it first carries half of sigma over a check
+            # (it starts above the highest body, which may be one skating well above the pile;
+            # a skater caught under the cap gives brief loads of a few per cent)
             if not self.info.get("cap_landed"):
-                landed = stress() >= 0.05 * sigma
+                landed = stress() >= 0.5 * sigma
                 w.set_servo(box.servo, vmax=c.cap_vmax if landed else max(c.cap_approach, c.cap_vmax))
                 self.info["cap_landed"] = bool(landed)
                 if landed:
