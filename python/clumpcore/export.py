@@ -366,7 +366,7 @@ def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
     reach = float(np.max(np.hypot(*(pts - pos[body, :2]).T) + rad))
     lo = np.minimum(pts.min(0), walls.reshape(-1, 2).min(0)) - 2 * reach
     hi = np.maximum(pts.max(0), walls.reshape(-1, 2).max(0)) + 2 * reach
-    skin = world.params.skin if world.params.skin > 0 else 0.15 * float(np.median(rad))
+    skin = world.skin_used        # the skin the engine uses (chosen at the step(0) of _scene)
     data = ["clumpcore scene", "", f"{len(rad)} atoms", "1 atom types", "0 bonds", "1 bond types", "",
             f"{_num(lo[0])} {_num(hi[0])} xlo xhi", f"{_num(lo[1])} {_num(hi[1])} ylo yhi",
             f"{_num(-t / 2)} {_num(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "", "Atoms # hybrid", ""]
@@ -534,7 +534,7 @@ def to_yade(world, folder, steps: int = 0) -> dict:
     kn = mp.modulus * t
     c_n = 2 * mp.beta_n * np.sqrt(m_med / 2 * kn)
     c_s = 2 * mp.beta_s * np.sqrt(m_med / 2 * kn / mp.kappa)
-    skin = world.params.skin if world.params.skin > 0 else 0.15 * float(np.median(rad))
+    skin = world.skin_used        # the skin the engine uses (chosen at the step(0) of _scene)
     params = {"kn_mat": 2 * kn, "ks_mat": 2 * kn / mp.kappa, "cn_mat": 2 * c_n, "cs_mat": 2 * c_s,
               "kn_wall_mat": 2000 * kn, "ks_wall_mat": 2000 * kn / mw.kappa, "cn_wall_mat": 2000 * c_n,
               "cs_wall_mat": 2000 * c_s, "mu": mp.friction, "mu_wall": mw.friction, "walls": planes,
