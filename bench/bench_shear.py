@@ -202,6 +202,8 @@ def main() -> int:
     ap.add_argument("--scales", type=float, nargs="*", default=[0.2, 0.3, 0.5, 1.0])
     ap.add_argument("--scale", type=float, default=0.3, help="box scale of the states and options sections")
     ap.add_argument("--seeds", type=int, nargs="*", default=[0, 1, 2])
+    ap.add_argument("--states", nargs="*", default=["dense", "loose"], choices=["dense", "loose"],
+                    help="states of the states section")
     ap.add_argument("--library", help="clump library (default: the cached default library)")
     ap.add_argument("--work", type=Path, default=WORK)
     ap.add_argument("--steps", type=int, default=5000, help="steps of the threads section")
@@ -225,9 +227,10 @@ def main() -> int:
         out["scales"] = [one(f"scale{s:g}", ShearConfig(scale=s, checkpoints=max(10, round(40 * s))),
                              a.work, a.library, progress) for s in a.scales]
     if "states" in a.only:
-        out["states"] = [one(f"{st}_s{a.scale:g}_seed{sd}", ShearConfig(scale=a.scale, state=st, seed=sd),
+        out["states"] = [one(f"{st}_s{a.scale:g}_seed{sd}",
+                             ShearConfig(scale=a.scale, state=st, seed=sd, checkpoints=max(10, round(40 * a.scale))),
                              a.work, a.library, progress)
-                         for st in ("dense", "loose") for sd in a.seeds]
+                         for st in a.states for sd in a.seeds]
     if "options" in a.only:
         # the default setting is the scales/states run of seed 0 at this scale (same config)
         rows = [one(f"scale{a.scale:g}", ShearConfig(scale=a.scale), a.work, a.library, progress)]

@@ -25,7 +25,7 @@ import numpy as np
 
 from ._io import atomic_output
 
-__all__ = ["to_yade", "to_liggghts", "specimen_templates", "read_dump", "write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
+__all__ = ["to_pfc", "read_pfc", "union_moments", "to_yade", "to_liggghts", "specimen_templates", "read_dump", "write_vtu", "VTKRecorder", "read_pvd", "clump_to_csv", "clump_to_json", "specimen_to_csv", "to_lammps",
            "lammps_molecule", "read_lammps_molecule", "read_lammps_bodies_dump",
            "specimen_to_json", "world_to_csv", "world_to_json", "read_circles_csv"]
 
@@ -676,4 +676,243 @@ def read_dump(path) -> list:
             i = j + 1 + n
         else:
             i += 1
+    return out
+
+
+# ---- exact second moments of a union of circles ---------------------------------------------
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+
+
+def union_moments(circles) -> dict:
+    """Area, centroid and second moments of area (about the centroid) of a union of circles
+    (x, y, r; any units), exactly up to round-off: the union's boundary is the set of arcs of each
+    circle that no other circle covers, and Green's theorem turns the area integrals into arc
+    integrals (Gauss-Legendre, 24 points per arc of at most a quarter turn: trigonometric
+    polynomials of degree 4, integrated to round-off). Returns area, cx, cy, and Ixx = ∫y² dA,
+    Iyy = ∫x² dA, Ixy = ∫xy dA about the centroid; Ixx + Iyy is the polar moment."""
+    c = np.asarray(circles, float).reshape(-1, 3)
+    s = np.zeros(6)     # ∮ x dy, ∫x, ∫y, ∫x², ∫y², ∫xy  (as boundary integrals)
+    for i, (a, b, r) in enumerate(c):
+        d = np.hypot(c[:, 0] - a, c[:, 1] - b)
+        covered, buried = [], False
+        for j in range(len(c)):
+            if j == i:
+                continue
+            rj = c[j, 2]
+            if d[j] + r <= rj and (d[j] + r < rj or rj > r or j < i):    # inside j (ties: one copy stays)
+                buried = True
+                break
+            if d[j] >= r + rj or d[j] + rj <= r:                          # apart, or j inside i
+                continue
+            phi = np.arctan2(c[j, 1] - b, c[j, 0] - a)
+            al = np.arccos(np.clip((d[j] ** 2 + r * r - rj * rj) / (2 * d[j] * r), -1.0, 1.0))
+            covered.append((phi - al, phi + al))
+        if buried:
+            continue
+        # the uncovered arcs: complement of the covered intervals on [0, 2π)
+        iv = []
+        for lo, hi in covered:
+            w = hi - lo
+            lo %= 2 * np.pi
+            if lo + w > 2 * np.pi:
+                iv += [(lo, 2 * np.pi), (0.0, lo + w - 2 * np.pi)]
+            else:
+                iv.append((lo, lo + w))
+        iv.sort()
+        free, at = [], 0.0
+        for lo, hi in iv:
+            if lo > at:
+                free.append((at, lo))
+            at = max(at, hi)
+        if at < 2 * np.pi:
+            free.append((at, 2 * np.pi))
+        for lo, hi in free:
+            n = max(1, int(np.ceil((hi - lo) / (np.pi / 2))))
+            edges = np.linspace(lo, hi, n + 1)
+            for t0, t1 in zip(edges[:-1], edges[1:]):
+                th = 0.5 * (t1 - t0) * _GL_X + 0.5 * (t0 + t1)
+                w = 0.5 * (t1 - t0) * _GL_W
+                x, y = a + r * np.cos(th), b + r * np.sin(th)
+                dx, dy = -r * np.sin(th), r * np.cos(th)
+                s += [np.dot(w, x * dy), np.dot(w, x * x / 2 * dy), -np.dot(w, y * y / 2 * dx),
+                      np.dot(w, x ** 3 / 3 * dy), -np.dot(w, y ** 3 / 3 * dx), np.dot(w, x * x * y / 2 * dy)]
+    area = s[0]
+    if not area > 0:
+        raise ValueError("union_moments: the circles have no area")
+    cx, cy = s[1] / area, s[2] / area
+    return {"area": area, "cx": cx, "cy": cy, "Iyy": s[3] - area * cx * cx, "Ixx": s[4] - area * cy * cy,
+            "Ixy": s[5] - area * cx * cy}
+
+
+# ---- PFC2D / PFC3D -----------------------------------------------------------------------------
+
+def _pfc_template(name: str, circles: np.ndarray, dim: int, t: float) -> tuple[list, dict]:
+    """``clump template create`` lines for circles given about the body's centre of mass: the
+    template's volume and inertia for unit density (PFC's convention for templates)."""
+    m = union_moments(circles)
+    c = np.asarray(circles, float) - [m["cx"], m["cy"], 0.0]    # about the exact centroid
+    if dim == 2:     # a disc of unit thickness (PFC2D): per metre out of plane
+        vol = m["area"]
+        inertia = [m["Ixx"], m["Iyy"], -m["Ixy"]]
+        peb = [f"{_num(r)} {_num(x)} {_num(y)}" for x, y, r in c]
+    else:            # a slab of thickness t (PFC3D); pebbles are spheres in the plane z = 0
+        vol = m["area"] * t
+        plate = m["area"] * t ** 3 / 12
+        inertia = [m["Ixx"] * t + plate, m["Iyy"] * t + plate, (m["Ixx"] + m["Iyy"]) * t,
+                   -m["Ixy"] * t, 0.0, 0.0]
+        peb = [f"{_num(r)} {_num(x)} {_num(y)} 0" for x, y, r in c]
+    lines = [f"clump template create name '{name}' ...", f"    pebbles {len(c)} ...",
+             *[f"    {p} ..." for p in peb], f"    volume {_num(vol)} ...",
+             "    inertia " + " ".join(_num(v) for v in inertia) + " ...",
+             "    position " + " ".join(["0"] * dim)]
+    return lines, {"area": m["area"], "volume": vol, "centroid": (m["cx"], m["cy"])}
+
+
+def to_pfc(source, folder, dim: int = 2, steps: int = 0, density: float = 2650.0) -> dict:
+    """A World (a scene: templates, one ``clump replicate`` per body, walls, contact model,
+    gravity, time step) or a list of templates (``specimen_templates``: templates only) as a PFC
+    data file ``clumpcore.p2dat`` (dim 2) or ``clumpcore.p3dat`` (dim 3).
+
+    Templates carry our exact-union volume and inertia explicitly (unit density, as PFC's
+    templates assume; PFC would otherwise integrate the pebbles itself), each replicated clump
+    its density so that it has our body's mass. PFC2D works per metre of thickness (a
+    template's volume is its area × 1 m; mass and stiffness both per metre, so the dynamics and
+    the stresses are ours); PFC3D gets the clump as a slab of our thickness t with spheres in
+    the plane z = 0 (inertia tensor of the slab). 2-D inertia is written as the in-plane tensor
+    (∫y², ∫x², −∫xy) whose trace is the polar moment. Contacts: PFC's linear model with the
+    deformability method (``emod`` = our E*, ``kratio`` = κ*: the same kn = E*·A/L as ours),
+    critical damping ratios ``dp_nratio`` / ``dp_sratio`` = βn / βs, friction; the walls' model
+    for pebble-facet contacts. Walls: our segments as ``wall create vertices``.
+
+    Not run here (no PFC on this machine): the syntax follows the PFC 6/7 command reference as
+    we read it; tests parse the file back (``read_pfc``) and compare every number."""
+    if dim not in (2, 3):
+        raise ValueError(f"PFC export: dim must be 2 or 3, got {dim}")
+    folder = os.fspath(folder)
+    os.makedirs(folder, exist_ok=True)
+    ext = "p2dat" if dim == 2 else "p3dat"
+    out = [f"; clumpcore scene for PFC{dim}D (written by clumpcore.export.to_pfc; SI units)", "model new"]
+    info = {"dim": dim, "folder": folder}
+    if isinstance(source, (list, tuple)):
+        temps = list(source)
+        t = 1e-3
+        for k, tp in enumerate(temps):
+            lines, _ = _pfc_template(f"c{k}", np.asarray(tp["circles"], float), dim, t)
+            out += lines
+        info.update(templates=len(temps), bodies=0)
+    else:
+        world = source
+        sc = _scene(world, "PFC")
+        t = world.params.thickness
+        pts, rad, body, pos = sc.pts, sc.rad, sc.body, sc.pos
+        walls = sc.walls
+        reach = float(np.max(np.hypot(*(pts - pos[body, :2]).T) + rad))
+        lo = np.minimum(pts.min(0), walls.reshape(-1, 2).min(0)) - 2 * reach
+        hi = np.maximum(pts.max(0), walls.reshape(-1, 2).max(0)) + 2 * reach
+        ext_ = f"{_num(lo[0])} {_num(hi[0])} {_num(lo[1])} {_num(hi[1])}"
+        if dim == 3:
+            ext_ += f" {_num(-reach - t)} {_num(reach + t)}"
+        mp, mw = world.material("particle"), world.material("wall")
+        out += [f"model domain extent {ext_} condition destroy",
+                f"contact cmat default model linear method deformability emod {_num(mp.modulus)} kratio {_num(mp.kappa)} "
+                f"property fric {_num(mp.friction)} dp_nratio {_num(mp.beta_n)} dp_sratio {_num(mp.beta_s)}",
+                f"contact cmat add 1 model linear method deformability emod {_num(mw.modulus)} kratio {_num(mw.kappa)} "
+                f"property fric {_num(mw.friction)} dp_nratio {_num(mw.beta_n)} dp_sratio {_num(mw.beta_s)} "
+                "range contact type 'pebble-facet'"]
+        for k, (x0, y0, x1, y1) in enumerate(walls):
+            if dim == 2:
+                out.append(f"wall create id {k + 1} vertices {_num(x0)} {_num(y0)} {_num(x1)} {_num(y1)}")
+            else:   # a rectangle through the slab: the segment extruded over ±(reach + t)
+                z = _num(reach + t)
+                out.append(f"wall create id {k + 1} vertices {_num(x0)} {_num(y0)} -{z} {_num(x1)} {_num(y1)} -{z} "
+                           f"{_num(x1)} {_num(y1)} {z} {_num(x0)} {_num(y0)} -{z} {_num(x1)} {_num(y1)} {z} "
+                           f"{_num(x0)} {_num(y0)} {z}")
+        first = np.searchsorted(body, np.arange(world.n_bodies + 1))
+        mass, vel = sc.mass, sc.vel
+        for b in range(world.n_bodies):
+            sl = slice(first[b], first[b + 1])
+            circ = np.column_stack([pts[sl] - pos[b, :2], rad[sl]])   # world-frame offsets: angle 0
+            lines, tp = _pfc_template(f"b{b}", circ, dim, t)
+            out += lines
+            cx, cy = pos[b, 0] + tp["centroid"][0], pos[b, 1] + tp["centroid"][1]
+            rho = mass[b] / (tp["area"] * t)          # our body's density (mass floors included)
+            where = f"{_num(cx)} {_num(cy)}" + (" 0" if dim == 3 else "")
+            out.append(f"clump replicate name 'b{b}' id {b + 1} position {where} density {_num(rho)}")
+            if np.any(vel[b] != 0):
+                v = f"{_num(vel[b, 0])} {_num(vel[b, 1])}" + (" 0" if dim == 3 else "")
+                w = _num(vel[b, 2]) if dim == 2 else f"0 0 {_num(vel[b, 2])}"
+                out.append(f"clump attribute velocity {v} spin {w} range id {b + 1}")
+        if dim == 3:   # keep the slab in its plane
+            out.append("clump fix velocity-z spin-x spin-y")
+        g = world.params.gravity
+        out += [f"model gravity {_num(g[0])} {_num(g[1])}" + (" 0" if dim == 3 else ""),
+                f"model timestep fix {_num(world.dt)}"]
+        if steps:
+            out.append(f"model cycle {int(steps)}")
+        info.update(templates=world.n_bodies, bodies=world.n_bodies, thickness=t)
+    path = os.path.join(folder, f"clumpcore.{ext}")
+    _write_text(path, "\n".join(out) + "\n")
+    info["path"] = path
+    return info
+
+
+def read_pfc(path) -> dict:
+    """What ``to_pfc`` wrote, parsed back: templates {name: pebbles (n × 3 or 4: r, x, y[, z]),
+    volume, inertia, position}, replicates [{name, id, position, density}], walls [{id,
+    vertices}], the contact models [{emod, kratio, fric, dp_nratio, dp_sratio}], gravity,
+    timestep, cycles. Continuation lines (``...``) are joined; comments (``;``) dropped."""
+    with open(os.fspath(path)) as f:
+        raw = [ln.split(";", 1)[0].rstrip() for ln in f]
+    cmds, cur = [], ""
+    for ln in raw:
+        if ln.endswith("..."):
+            cur += ln[:-3] + " "
+            continue
+        cur += ln
+        if cur.strip():
+            cmds.append(cur.split())
+        cur = ""
+    out = {"templates": {}, "replicates": [], "walls": [], "cmat": [], "gravity": None, "timestep": None,
+           "cycles": 0, "attributes": []}
+
+    def kv(words, key, n):
+        i = words.index(key)
+        return [float(v) for v in words[i + 1:i + 1 + n]]
+
+    for w in cmds:
+        if w[:3] == ["clump", "template", "create"]:
+            name = w[w.index("name") + 1].strip("'")
+            i = w.index("pebbles")
+            n = int(w[i + 1])
+            j = w.index("volume")
+            vals = [float(v) for v in w[i + 2:j]]
+            width = len(vals) // n
+            if width * n != len(vals) or width not in (3, 4):
+                raise ValueError(f"{path}: template {name}: {len(vals)} pebble numbers for {n} pebbles")
+            k = w.index("inertia")
+            p = w.index("position")
+            out["templates"][name] = {"pebbles": np.array(vals).reshape(n, width), "volume": float(w[j + 1]),
+                                      "inertia": [float(v) for v in w[k + 1:p]],
+                                      "position": [float(v) for v in w[p + 1:]]}
+        elif w[:2] == ["clump", "replicate"]:
+            i, d = w.index("position"), w.index("density")
+            out["replicates"].append({"name": w[w.index("name") + 1].strip("'"), "id": int(w[w.index("id") + 1]),
+                                      "position": [float(v) for v in w[i + 1:d]], "density": float(w[d + 1])})
+        elif w[:2] == ["clump", "attribute"]:
+            i, s, r = w.index("velocity"), w.index("spin"), w.index("range")
+            out["attributes"].append({"id": int(w[-1]), "velocity": [float(v) for v in w[i + 1:s]],
+                                      "spin": [float(v) for v in w[s + 1:r]]})
+        elif w[:2] == ["wall", "create"]:
+            i = w.index("vertices")
+            out["walls"].append({"id": int(w[w.index("id") + 1]), "vertices": [float(v) for v in w[i + 1:]]})
+        elif w[:2] == ["contact", "cmat"]:
+            out["cmat"].append({k: kv(w, k, 1)[0] for k in ("emod", "kratio", "fric", "dp_nratio", "dp_sratio")}
+                               | {"range": " ".join(w[w.index("range") + 1:]) if "range" in w else ""})
+        elif w[:2] == ["model", "gravity"]:
+            out["gravity"] = [float(v) for v in w[2:]]
+        elif w[:3] == ["model", "timestep", "fix"]:
+            out["timestep"] = float(w[3])
+        elif w[:2] == ["model", "cycle"]:
+            out["cycles"] = int(w[2])
     return out
