@@ -4,7 +4,8 @@ boxes too big for one machine (LAMMPS runs under MPI) and to check our engine ag
 ``to_lammps_shear(ds, folder)`` writes, from a DirectShear that has been placed (stage
 "raining" before its first step), rained ("prepared") or consolidated ("consolidated"):
 
-- ``shear.data``: every pebble a sphere (molecule = its clump) and the walls as rows of
+- ``shear.data``: every pebble a sphere (molecule = its clump; one-pebble bodies are discs, type
+  3, integrated as discs) and the walls as rows of
   overlapping frozen spheres (type 2), laid on the outer side of each of our wall lines so that
   their surface is where our wall is;
 - ``bodies.infile`` / ``masses.atoms``: each clump's exact-union mass, centre of mass and inertia
@@ -13,7 +14,8 @@ boxes too big for one machine (LAMMPS runs under MPI) and to check our engine ag
   kinetic energy is below our end level (``fix halt``). Consolidation: the cap, a row of spheres
   that all get the same vertical force and no horizontal one (``fix setforce`` + ``fix
   aveforce``: a rigid plate that only translates vertically), is lowered onto the pile and
-  carries a dead load σn·L·t: LAMMPS has no servo
+  carries a dead load σn·L·t (a dashpot on it holds it at our approach speed until it carries
+  half the load, then settles it): LAMMPS has no servo
   wall, so the cap is a dead load, not our servo; it ends when the cap's mean speed is below
   1 % of the shear velocity. Shear: the friction of the shearing stage, the lower half's walls
   moved at our shear velocity (``fix move linear``), ``shear.out`` every ``record_every``
@@ -23,8 +25,10 @@ boxes too big for one machine (LAMMPS runs under MPI) and to check our engine ag
 Mapping (stated: LAMMPS's model is not ours): ``pair_style granular`` with the Hooke normal
 model, one kn per pair of types (kn = E*·t for pebble pairs, ours for equal radii; 2·E*_w·t for
 pebble-wall pairs), linear history tangential model kt = kn/κ, damping ∝ the pair's effective
-mass (``damping mass_velocity``) with γn = 2β·sqrt(kn/m_eff) for two median clumps (walls: one)
-and the tangential damping scaled by sqrt(kt/kn). Wall spheres are bumpy (each row of spheres
+mass (``damping mass_velocity``) with γn = 2β·sqrt(kn/m_eff) for two median clumps; wall
+contacts a dashpot 2β·sqrt(kn_w·m) for a median clump (``damping velocity``: the wall and cap
+spheres' own masses do not enter); the tangential damping scaled by sqrt(kt/kn). The cap
+weighs a tenth of the specimen (ours is a massless servo wall). Wall spheres are bumpy (each row of spheres
 spaced by its radius: dips of 13 % of it); a pebble in a dip touches two. ``read_shear_out``
 reads the curves back; ``clumpcore.shear.analysis.peak`` gives φp and ψp from them.
 """
@@ -35,7 +39,7 @@ import os
 
 import numpy as np
 
-from ..export import _num, _shares, _write_text, lammps_molecule  # noqa: F401
+from ..export import _num, _shares, _write_text
 from .protocol import _G, shear_velocity
 
 __all__ = ["to_lammps_shear", "read_shear_out"]
@@ -50,9 +54,13 @@ def _row(p0, p1, normal, r, spacing):
     return p0 + t * (p1 - p0) + r * nrm
 
 
-def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
+def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool = True,
+                    shear_steps: int | None = None, cap_mass_fraction: float = 0.1) -> dict:
     """The rest of ``ds``'s test as a LAMMPS input in ``folder`` (see the module docstring).
-    ``steps_max`` bounds the rain and the consolidation. Returns the numbers a comparison needs (velocity, dt, steps, F, ...)."""
+    ``steps_max`` bounds the rain and the consolidation; the cap weighs ``cap_mass_fraction`` of
+    the specimen; ``consolidate=False`` (from a
+    consolidated test only) puts the dead load on and shears at once, and ``shear_steps`` cuts
+    the shear short (both for timing the shear stage alone). Returns the numbers a comparison needs (velocity, dt, steps, F, ...)."""
     c, w, box = ds.cfg, ds.world, ds.box
     start = ds.stage
     if start == "raining" and w.steps_done > 0:
@@ -77,10 +85,13 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
     d50 = ds.info.get("d50_mm", 1.0) * 1e-3
     rw = 0.05 * d50
     sp = rw
-    lower = [_row((0, 0), (L, 0), (0, -1), rw, sp), _row((0, 0), (0, h2), (-1, 0), rw, sp),
-             _row((L, 0), (L, h2), (1, 0), rw, sp), _row((-plate, h2), (0, h2), (0, -1), rw, sp)]
-    upper = [_row((0, h2), (0, top), (-1, 0), rw, sp), _row((L, h2), (L, top), (1, 0), rw, sp),
-             _row((L, h2), (L + plate, h2), (0, 1), rw, sp)]
+    # the side walls' rows stop a sphere radius short of the split, so that no sphere reaches
+    # across it (the plates' rows, shifted by ∓rw, close the corners); the gap plates start
+    # outside the side walls' rows, so that none of their spheres stands in the box
+    lower = [_row((0, 0), (L, 0), (0, -1), rw, sp), _row((0, 0), (0, h2 - rw), (-1, 0), rw, sp),
+             _row((L, 0), (L, h2 - rw), (1, 0), rw, sp), _row((-plate, h2), (-rw, h2), (0, -1), rw, sp)]
+    upper = [_row((0, h2 + rw), (0, top), (-1, 0), rw, sp), _row((L, h2 + rw), (L, top), (1, 0), rw, sp),
+             _row((L + rw, h2), (L + plate, h2), (0, 1), rw, sp)]
     y_cap = float(w.wall_points()[box.cap, 1]) if start == "consolidated" else top
     cap = _row((0, y_cap), (L, y_cap), (0, 1), rw, sp)
     lower, upper = np.vstack(lower), np.vstack(upper)
@@ -98,16 +109,21 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
     gn, gnw = 2 * mp.beta_n * math.sqrt(kn / (m_med / 2)), 2 * mw.beta_n * math.sqrt(knw / m_med)
     xt, xtw = mp.beta_s / mp.beta_n * math.sqrt(1 / mp.kappa), mw.beta_s / mw.beta_n * math.sqrt(1 / mw.kappa)
     dens = w.density * t
-    rows = [f"{i + 1} 1 {_num(pts[i, 0])} {_num(pts[i, 1])} 0 {_num(2 * rad[i])} {_num(dens)} {body[i] + 1}"
+    # discs (one-pebble bodies: LAMMPS's rigid bodies need two atoms) are type 3, plain spheres
+    # integrated as discs (nve/sphere disc: I = m r²/2, ours)
+    disc = np.bincount(body, minlength=nb) == 1
+    ptype = np.where(disc[body], 3, 1)
+    rows = [f"{i + 1} {ptype[i]} {_num(pts[i, 0])} {_num(pts[i, 1])} 0 {_num(2 * rad[i])} {_num(dens)} {body[i] + 1}"
             for i in range(n_p)]
     for k, p in enumerate(np.vstack([lower, upper, cap])):
         rows.append(f"{n_p + k + 1} 2 {_num(p[0])} {_num(p[1])} 0 {_num(2 * rw)} {_num(dens)} 0")
-    data = ["clumpcore direct shear box", "", f"{len(rows)} atoms", "2 atom types", "0 bonds", "1 bond types", "",
+    data = ["clumpcore direct shear box", "", f"{len(rows)} atoms", "3 atom types", "0 bonds", "1 bond types", "",
             f"{_num(lo[0])} {_num(hi[0])} xlo xhi", f"{_num(lo[1])} {_num(hi[1])} ylo yhi",
-            f"{_num(-t / 2)} {_num(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "2 1.0", "", "Atoms # hybrid", "", *rows]
+            f"{_num(-t / 2)} {_num(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "2 1.0", "3 1.0", "", "Atoms # hybrid", "", *rows]
     _write_text(os.path.join(folder, "shear.data"), "\n".join(data) + "\n")
-    inf = ["# clumpcore: exact-union mass, centre of mass and inertia per clump (molecule ID)", f"{nb}"]
-    for b in range(nb):
+    inf = ["# clumpcore: exact-union mass, centre of mass and inertia per clump (molecule ID)",
+           f"{int(np.count_nonzero(~disc))}"]
+    for b in np.flatnonzero(~disc):
         izz = inertia[b]
         inf.append(" ".join([str(b + 1), _num(mass[b]), _num(pos[b, 0]), _num(pos[b, 1]), "0",
                              _num(izz / 2), _num(izz / 2), _num(izz), "0", "0", "0",
@@ -116,9 +132,9 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
     first = np.searchsorted(body, np.arange(nb + 1))
     m_atom = np.concatenate([_shares(local[first[b]:first[b + 1]], rad[first[b]:first[b + 1]], mass[b])
                              for b in range(nb)])
-    # wall spheres: heavy, so that a contact's effective mass is the clump's (they do not move
-    # by forces); cap spheres: a median clump's mass each
-    m_all = np.concatenate([m_atom, np.full(n_l + n_u, 1e6 * m_med), np.full(n_c, m_med)])
+    # wall spheres do not move by forces (any mass); the cap's spheres share its mass
+    m_cap = cap_mass_fraction * float(mass.sum())
+    m_all = np.concatenate([m_atom, np.full(n_l + n_u, m_med), np.full(n_c, m_cap / n_c)])
     _write_text(os.path.join(folder, "masses.atoms"),
                 f"# atom-ID mass (kg)\n{len(m_all)}\n" + "\n".join(f"{i + 1} {_num(m)}" for i, m in enumerate(m_all)) + "\n")
     # stages
@@ -127,18 +143,22 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
     total = int(math.ceil(c.shear_fraction * L / (v * dt)))
     every = max(1, total // c.samples)
     total = every * math.ceil(total / every)
+    if shear_steps is not None:
+        total = int(shear_steps)
+    if not consolidate and start != "consolidated":
+        raise ValueError("LAMMPS shear export: consolidate=False needs a consolidated test")
     H = c.box[1]
     g_rain = _G * c.rain_gravity
     ke_end = c.rain_energy * float(mass.sum()) * g_rain * 0.5 * H
     t_fall = math.sqrt(2 * max(top, 1e-9) / g_rain)
     skin = w.skin_used
-    pair = (lambda mu, muw: [
-        f"pair_coeff 1 1 hooke {_num(kn)} {_num(gn)} tangential linear_history {_num(kt)} {_num(xt)} {_num(mu)} "
-        "damping mass_velocity",
-        f"pair_coeff 1 2 hooke {_num(knw)} {_num(gnw)} tangential linear_history {_num(ktw)} {_num(xtw)} {_num(muw)} "
-        "damping mass_velocity",
-        f"pair_coeff 2 2 hooke {_num(knw)} {_num(gnw)} tangential linear_history {_num(ktw)} {_num(xtw)} 0 "
-        "damping mass_velocity"])
+    def pair(mu, muw):
+        p = f"hooke {_num(kn)} {_num(gn)} tangential linear_history {_num(kt)} {_num(xt)} {_num(mu)} damping mass_velocity"
+        # wall contacts: a dashpot of its own (damping velocity), the wall's mass infinite
+        q = (f"hooke {_num(knw)} {_num(gnw * m_med)} tangential linear_history {_num(ktw)} {_num(xtw)} {_num(muw)} "
+             "damping velocity")
+        return [f"pair_coeff 1 1 {p}", f"pair_coeff 1 3 {p}", f"pair_coeff 3 3 {p}", f"pair_coeff 1 2 {q}",
+                f"pair_coeff 2 3 {q}", f"pair_coeff 2 2 {q}"]
     mu_c = c.mu_consolidate
     deck = [
         "# clumpcore direct shear test for LAMMPS (clumpcore.shear.lammps.to_lammps_shear); SI units",
@@ -146,12 +166,13 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
         "units si", "dimension 2", "atom_style hybrid sphere bond", "boundary f f p", "atom_modify map array",
         f"comm_modify vel yes cutoff {_num(2.5 * reach)}", "newton off", "read_data shear.data",
         "variable m atomfile masses.atoms", "set group all mass v_m",
-        "group peb type 1", f"group lower id {ids[1] + 1}:{ids[2]}", f"group upper id {ids[2] + 1}:{ids[3]}",
+        "group peb type 1 3", "group clumps type 1", "group discs type 3", f"group lower id {ids[1] + 1}:{ids[2]}", f"group upper id {ids[2] + 1}:{ids[3]}",
         f"group cap id {ids[3] + 1}:{ids[4]}",
         f"neighbor {_num(max(skin, 0.2 * rw))} bin",
         "neigh_modify delay 0 every 1 check yes exclude molecule/intra peb exclude type 2 2",
         "pair_style granular", *pair(mu_c, mu_c),
-        "fix bodies peb rigid/small molecule infile bodies.infile", "fix 2d all enforce2d",
+        *(["fix bodies clumps rigid/small molecule infile bodies.infile"] if np.any(~disc) else []),
+        *(["fix discs discs nve/sphere disc"] if np.any(disc) else []), "fix 2d all enforce2d",
         f"timestep {_num(dt)}",
         "thermo_style custom step time ke", "thermo 10000", "thermo_modify flush yes",
         "variable ycap equal xcm(cap,y)", "variable vcap equal abs(vcm(cap,y))"]
@@ -164,17 +185,23 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
                  "variable rainsteps equal step", 'print "RAIN_STEPS ${rainsteps}"']
     if start in ("raining", "prepared"):
         deck += ["# the cap lowered onto the pile",
-                 "compute ytop peb reduce max y", "run 0",
-                 f"variable dy equal c_ytop+{_num(float(rad.max()) + 2 * rw + 0.02 * d50)}-v_ycap",
+                 f"variable dy equal bound(peb,ymax)+{_num(float(rad.max()) + 2 * rw + 0.02 * d50)}-v_ycap",
                  "displace_atoms cap move 0 v_dy 0"]
     deck += [f"# consolidation under a dead load of sigma_n L t = {_num(F)} N",
              f"fix grav peb gravity {_num(_G)} vector 0 -1 0",
              "fix capnve cap nve", "fix capx cap setforce 0 NULL 0",
              f"fix load cap aveforce NULL {_num(-F / n_c)} NULL",
+             # while it comes down, a dashpot holds the cap at our approach speed (cap_approach)
+             # until it carries half the load (over 2000 steps); the contacts' dashpots settle it
+             f"fix capdamp cap viscous {_num(F / max(c.cap_approach, c.cap_vmax) / n_c)}",
+             "fix capf all ave/time 10 200 2000 f_load[2]",    # the cap's load over 2000 steps
+             f"variable landed equal f_capf>{_num(0.5 * F)}",
+             "fix landend all halt 2000 v_landed > 0.5 error continue",
+             f"run {int(steps_max)}", "unfix landend", "unfix capf", "unfix capdamp",
              "fix capv all ave/time 100 20 2000 v_vcap",
-             f"variable settled equal (step>{int(w.steps_done) + 10000})*(f_capv<{_num(0.01 * v)})",
-             "fix consend all halt 2000 v_settled > 0.5 error continue",
-             f"run {int(steps_max)}", "unfix consend",
+             f"variable settled equal (elapsed>10000)*(f_capv<{_num(0.01 * v)})",
+             *(["fix consend all halt 2000 v_settled > 0.5 error continue",
+                f"run {int(steps_max)}", "unfix consend"] if consolidate else []),
              "variable h0 equal v_ycap", 'print "CONSOLIDATED_CAP ${h0}"',
              "variable s0 equal step", 'print "CONSOLIDATED_STEP ${s0}"',
              "# shear",
@@ -190,7 +217,7 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000) -> dict:
              f"fix rec all ave/time {every} 1 {every} v_ux v_uy v_T v_Tl v_P file shear.out format \" %.10g\"",
              f"run {total}", 'print "SHEAR_DONE"']
     _write_text(os.path.join(folder, "in.shear"), "\n".join(deck) + "\n")
-    return {"folder": folder, "start": start, "bodies": nb, "pebbles": n_p, "wall_atoms": n_l + n_u, "cap_atoms": n_c,
+    return {"folder": folder, "start": start, "bodies": nb, "discs": int(disc.sum()), "pebbles": n_p, "wall_atoms": n_l + n_u, "cap_atoms": n_c,
             "velocity": v, "dt": dt, "shear_steps": total, "record_every": every, "dead_load_N": F,
             "wall_radius": rw, "kn": kn, "kn_wall": knw, "gamma_n": gn, "gamma_n_wall": gnw,
             "window": c.window_fraction * L}
