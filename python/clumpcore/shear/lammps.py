@@ -173,6 +173,10 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
         "pair_style granular", *pair(mu_c, mu_c),
         *(["fix bodies clumps rigid/small molecule infile bodies.infile"] if np.any(~disc) else []),
         *(["fix discs discs nve/sphere disc"] if np.any(disc) else []), "fix 2d all enforce2d",
+        # rigid/small takes 3 degrees of freedom per sphere (2-D: two moves and a spin) where the
+        # temperature counts 2: a negative count for boxes with few free spheres. The kinetic
+        # energy (thermo ke, used below) does not depend on the count; keep it positive
+        f"compute_modify thermo_temp extra/dof {-3 * n_p}",
         f"timestep {_num(dt)}",
         "thermo_style custom step time ke", "thermo 10000", "thermo_modify flush yes",
         "variable ycap equal xcm(cap,y)", "variable vcap equal abs(vcm(cap,y))"]
