@@ -38,6 +38,9 @@ from clumpcore.shear.analysis import peak
 from clumpcore.shear.lammps import read_shear_out, to_lammps_shear
 from clumpcore.shear.protocol import DirectShear
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import emit  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 WORK = HERE / ".cache" / "lammps"
 SHEAR = HERE / ".cache" / "shear"
@@ -201,10 +204,7 @@ def main() -> int:
         out["full"] = full(a.scale or 0.2, a.ranks)
     if a.stages:
         out["stages"] = stages(a.scale or 0.07, a.ranks)
-    text = json.dumps(out, indent=1)
-    print(text)
-    if a.out:
-        a.out.write_text(text + "\n")
+    emit(out, a.out)
     return 0
 
 

@@ -164,7 +164,11 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
         "# clumpcore direct shear test for LAMMPS (clumpcore.shear.lammps.to_lammps_shear); SI units",
         f"# from stage {start}: {c.preset} {c.state}, scale {c.scale:g}, sigma_n {c.sigma_kpa:g} kPa, I {c.inertial:g}",
         "units si", "dimension 2", "atom_style hybrid sphere bond", "boundary f f p", "atom_modify map array",
+        # ranks split the box along x (the column is taller than the specimen: a split in y
+        # would leave one rank the whole pile), evened out by atom counts, again every 20,000 steps
+        "processors * 1 1",
         f"comm_modify vel yes cutoff {_num(2.5 * reach)}", "newton off", "read_data shear.data",
+        "balance 1.0 shift x 20 1.0",
         "variable m atomfile masses.atoms", "set group all mass v_m",
         "group peb type 1 3", "group clumps type 1", "group discs type 3", f"group lower id {ids[1] + 1}:{ids[2]}", f"group upper id {ids[2] + 1}:{ids[3]}",
         f"group cap id {ids[3] + 1}:{ids[4]}",
@@ -177,7 +181,7 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
         # temperature counts 2: a negative count for boxes with few free spheres. The kinetic
         # energy (thermo ke, used below) does not depend on the count; keep it positive
         f"compute_modify thermo_temp extra/dof {-3 * n_p}",
-        f"timestep {_num(dt)}",
+        f"timestep {_num(dt)}", "fix bal all balance 20000 1.05 shift x 20 1.05",
         "thermo_style custom step time ke", "thermo 10000", "thermo_modify flush yes",
         "variable ycap equal xcm(cap,y)", "variable vcap equal abs(vcm(cap,y))"]
     if start == "raining":
