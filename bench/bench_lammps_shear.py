@@ -132,6 +132,33 @@ def _lammps_result(folder: Path, info: dict, run: dict, ds: DirectShear) -> dict
                                                                                         "wall_atoms", "cap_atoms")}}
 
 
+def plot_compare(lammps_out: Path, ours_csv: Path, path: Path, title: str) -> None:
+    """τ/σn and uy against ux: LAMMPS's curves over clumpcore's (the same consolidated box)."""
+    import csv
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = read_shear_out(lammps_out)
+    with open(ours_csv) as f:
+        rows = list(csv.DictReader(f))
+    o = {k: np.array([float(r[k]) for r in rows]) for k in ("ux_mm", "uy_mm", "T_N", "P_N")}
+    fig, ax = plt.subplots(2, 1, figsize=(6.5, 6), sharex=True)
+    ax[0].plot(o["ux_mm"], o["T_N"] / o["P_N"], lw=0.8, label="clumpcore")
+    ax[0].plot(c["ux"] * 1e3, c["T"] / c["P"], lw=0.8, label="LAMMPS")
+    ax[0].set_ylabel("T / P")
+    ax[0].legend()
+    ax[1].plot(o["ux_mm"], o["uy_mm"], lw=0.8)
+    ax[1].plot(c["ux"] * 1e3, c["uy"] * 1e3, lw=0.8)
+    ax[1].set_ylabel("uy (mm)")
+    ax[1].set_xlabel("ux (mm)")
+    ax[0].set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def full(scale: float, ranks: int) -> dict:
     ck = consolidated(scale)
     ours = json.loads((ck.parent.parent / "results.json").read_text()) if (ck.parent.parent / "results.json").exists() else None
@@ -146,6 +173,9 @@ def full(scale: float, ranks: int) -> dict:
     run = lammps(folder, ranks)
     res = _lammps_result(folder, info, run, ds)
     h = float(res["marks"].get("CONSOLIDATED_CAP", "nan")) - info["wall_radius"]
+    if (ck.parent.parent / "curves.csv").exists():
+        plot_compare(folder / "shear.out", ck.parent.parent / "curves.csv", HERE / "shear" / f"lammps_vs_clumpcore_s{scale:g}.png",
+                     f"IB dense, scale {scale:g}, the same consolidated box: clumpcore against LAMMPS ({ranks} rank)")
     return {"scale": scale, "ranks": ranks, "from": "clumpcore's consolidated box", "bodies": ds.world.n_bodies,
             "lammps": {**res, "height_mm": h * 1e3},
             "clumpcore": {"phi_p": ours["phi_p"], "psi_p": ours["psi_p"], "height_mm": ds.info["height_mm"],
