@@ -116,3 +116,19 @@ def test_every_stage_runs_in_lammps(placed, tmp_path, ranks):
     assert np.median(np.abs(c["T"] - c["T_lower"])) < 0.05 * np.abs(c["T"]).max()
     pk = peak(c["ux"], c["uy"], c["T"], c["P"], info["window"])
     assert 10 < pk.phi_p < 70          # a frictional granular box, not a broken one
+
+
+def test_export_command_writes_a_shear_checkpoint_as_the_lammps_test(placed, tmp_path, capsys):
+    import json
+
+    from clumpcore.cli import main
+
+    ds = DirectShear(placed.spec, placed.cfg, out=str(tmp_path / "test"), progress=False)
+    ds.build_world()
+    ds.start_rain()
+    ds._checkpoint("rain")
+    rc = main(["export", "lammps", str(tmp_path / "test" / "checkpoints" / "rain.h5"), "--out", str(tmp_path / "l")])
+    info = json.loads(capsys.readouterr().out)
+    assert rc == 0 and info["kind"] == "shear" and info["start"] == "raining"
+    deck = (tmp_path / "l" / "in.shear").read_text()
+    assert "fix rainend" in deck and f"timestep {ds.world.dt!r}" in deck

@@ -576,7 +576,10 @@ def _export_source(path: str):
     if fmt == "clumpcore-checkpoint":
         from .dem import load_checkpoint
 
-        return "scene", load_checkpoint(path)[0]
+        world, attrs, _ = load_checkpoint(path)
+        if "stage" in attrs and "config" in attrs:     # a direct shear test's checkpoint
+            return "shear", world
+        return "scene", world
     if fmt == "clumpcore-specimen":
         from .specimen import Specimen
 
@@ -638,6 +641,15 @@ def cmd_export(a) -> int:
     os.makedirs(a.out, exist_ok=True)
     f, out = a.format, a.out
     info = {"format": f, "source": a.source, "kind": kind, "out": out}
+    if kind == "shear" and f == "lammps":
+        # the test's stages still to do, as a LAMMPS run (the box, the dead-load cap, shear.out)
+        from .shear.lammps import to_lammps_shear
+        from .shear.protocol import DirectShear
+
+        info.update(to_lammps_shear(DirectShear.from_checkpoint(a.source, progress=False), out))
+        return _print_export(info)
+    if kind == "shear":
+        kind = info["kind"] = "scene"
     if kind == "scene":
         w = src
         w.step(0)
