@@ -1,4 +1,5 @@
-"""Command line: ``clumpcore measure | demo``. User errors print one line, never a traceback."""
+"""Command line: ``clumpcore measure | clump | library | specimen | shear | study | export | demo``.
+User errors print one line, never a traceback."""
 from __future__ import annotations
 
 import argparse
