@@ -334,6 +334,19 @@ def _scene(world, who: str):
     return sc
 
 
+def write_rigid_infile(path, bodies, mass, pos, vel, inertia) -> None:
+    """``fix rigid/small ... infile`` lines for the given body indices (molecule ID = index + 1):
+    our exact-union mass, centre of mass, inertia (Ixx = Iyy = Izz/2) and velocities."""
+    bodies = list(bodies)
+    inf = ["# clumpcore: exact-union mass, centre of mass and inertia per body (molecule ID)", f"{len(bodies)}"]
+    for b in bodies:
+        izz = inertia[b]
+        inf.append(" ".join([str(b + 1), _num(mass[b]), _num(pos[b, 0]), _num(pos[b, 1]), "0",
+                             _num(izz / 2), _num(izz / 2), _num(izz), "0", "0", "0",
+                             _num(vel[b, 0]), _num(vel[b, 1]), "0", "0", "0", _num(izz * vel[b, 2]), "0", "0", "0"]))
+    _write_text(path, "\n".join(inf) + "\n")
+
+
 def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
     """A World as a LAMMPS run: ``clumps.data`` (every pebble a sphere, molecule = its body),
     ``bodies.infile`` (each body's exact-union mass, centre of mass and inertia, given to
@@ -376,14 +389,7 @@ def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
     data += [f"{i + 1} 1 {_num(pts[i, 0])} {_num(pts[i, 1])} 0 {_num(2 * rad[i])} {_num(dens)} {body[i] + 1}"
              for i in range(len(rad))]
     _write_text(os.path.join(folder, "clumps.data"), "\n".join(data) + "\n")
-    inf = ["# clumpcore: exact-union mass, centre of mass and inertia per body (molecule ID)",
-           f"{world.n_bodies}"]
-    for b in range(world.n_bodies):
-        izz = inertia[b]
-        inf.append(" ".join([str(b + 1), _num(mass[b]), _num(pos[b, 0]), _num(pos[b, 1]), "0",
-                             _num(izz / 2), _num(izz / 2), _num(izz), "0", "0", "0",
-                             _num(vel[b, 0]), _num(vel[b, 1]), "0", "0", "0", _num(izz * vel[b, 2]), "0", "0", "0"]))
-    _write_text(os.path.join(folder, "bodies.infile"), "\n".join(inf) + "\n")
+    write_rigid_infile(os.path.join(folder, "bodies.infile"), range(world.n_bodies), mass, pos, vel, inertia)
     first = np.searchsorted(body, np.arange(world.n_bodies + 1))
     # per-sphere masses that sum to each body's mass with their centre at its centre of mass, so
     # that LAMMPS's per-atom gravity gives the right weight and no torque
@@ -695,21 +701,16 @@ def union_moments(circles) -> dict:
     s = np.zeros(6)     # ∮ x dy, ∫x, ∫y, ∫x², ∫y², ∫xy  (as boundary integrals)
     for i, (a, b, r) in enumerate(c):
         d = np.hypot(c[:, 0] - a, c[:, 1] - b)
-        covered, buried = [], False
-        for j in range(len(c)):
-            if j == i:
-                continue
-            rj = c[j, 2]
-            if d[j] + r <= rj and (d[j] + r < rj or rj > r or j < i):    # inside j (ties: one copy stays)
-                buried = True
-                break
-            if d[j] >= r + rj or d[j] + rj <= r:                          # apart, or j inside i
-                continue
-            phi = np.arctan2(c[j, 1] - b, c[j, 0] - a)
-            al = np.arccos(np.clip((d[j] ** 2 + r * r - rj * rj) / (2 * d[j] * r), -1.0, 1.0))
-            covered.append((phi - al, phi + al))
-        if buried:
+        rj = c[:, 2]
+        other = np.arange(len(c)) != i
+        # inside another circle (ties: the first of identical copies stays)
+        inside = other & (d + r <= rj) & ((d + r < rj) | (rj > r) | (np.arange(len(c)) < i))
+        if inside.any():
             continue
+        cut = np.flatnonzero(other & (d < r + rj) & (d + rj > r))    # neither apart nor inside i
+        phi = np.arctan2(c[cut, 1] - b, c[cut, 0] - a)
+        al = np.arccos(np.clip((d[cut] ** 2 + r * r - rj[cut] ** 2) / (2 * d[cut] * r), -1.0, 1.0))
+        covered = list(zip(phi - al, phi + al))
         # the uncovered arcs: complement of the covered intervals on [0, 2π)
         iv = []
         for lo, hi in covered:

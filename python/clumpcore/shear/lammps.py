@@ -39,7 +39,7 @@ import os
 
 import numpy as np
 
-from ..export import _num, _shares, _write_text
+from ..export import _num, _shares, _write_text, write_rigid_infile
 from .protocol import _G, shear_velocity
 
 __all__ = ["to_lammps_shear", "read_shear_out"]
@@ -121,14 +121,7 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
             f"{_num(lo[0])} {_num(hi[0])} xlo xhi", f"{_num(lo[1])} {_num(hi[1])} ylo yhi",
             f"{_num(-t / 2)} {_num(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "2 1.0", "3 1.0", "", "Atoms # hybrid", "", *rows]
     _write_text(os.path.join(folder, "shear.data"), "\n".join(data) + "\n")
-    inf = ["# clumpcore: exact-union mass, centre of mass and inertia per clump (molecule ID)",
-           f"{int(np.count_nonzero(~disc))}"]
-    for b in np.flatnonzero(~disc):
-        izz = inertia[b]
-        inf.append(" ".join([str(b + 1), _num(mass[b]), _num(pos[b, 0]), _num(pos[b, 1]), "0",
-                             _num(izz / 2), _num(izz / 2), _num(izz), "0", "0", "0",
-                             _num(vel[b, 0]), _num(vel[b, 1]), "0", "0", "0", _num(izz * vel[b, 2]), "0", "0", "0"]))
-    _write_text(os.path.join(folder, "bodies.infile"), "\n".join(inf) + "\n")
+    write_rigid_infile(os.path.join(folder, "bodies.infile"), np.flatnonzero(~disc), mass, pos, vel, inertia)
     first = np.searchsorted(body, np.arange(nb + 1))
     m_atom = np.concatenate([_shares(local[first[b]:first[b + 1]], rad[first[b]:first[b + 1]], mass[b])
                              for b in range(nb)])
