@@ -92,6 +92,18 @@ def test_parts_from_other_settings_are_refused(tmp_path):
             ClumpLibrary.build(p, synthetic=10, seed=2, chunk=4, executor=ex)
 
 
+def test_build_into_a_folder_that_does_not_exist(tmp_path):
+    # a new user's first `clumpcore shear` builds the default library under ~/.cache/clumpcore,
+    # which a fresh machine does not have: the folders are made, not a FileNotFoundError
+    p = tmp_path / "cache" / "clumpcore" / "lib.h5"
+    with ThreadPoolExecutor(1) as ex:
+        lib = ClumpLibrary.build(p, synthetic=4, seed=3, chunk=4, executor=ex)
+    try:
+        assert p.is_file() and len(lib.keys()) == 4
+    finally:
+        lib.close()
+
+
 def test_real_grains_with_duplicates_and_rejections(tmp_path, grains_dir):
     with ThreadPoolExecutor(2) as ex:
         lib = ClumpLibrary.build(tmp_path / "r.h5", sources=[grains_dir / "o1.png", grains_dir / "o1.png"],

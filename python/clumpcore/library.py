@@ -390,6 +390,7 @@ class ClumpLibrary:
         if sources:         # recorded where it applies, so synthetic-only stamps still match
             gen["edge_margin"], gen["pattern"], gen["min_d_px"] = int(edge_margin), pattern, float(min_d_px)
         parts = path + ".parts"
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)   # e.g. a new ~/.cache
         lock = _BuildLock(path)          # a second build of the same path stops here, named
         try:
             os.makedirs(parts, exist_ok=True)
