@@ -18,6 +18,9 @@ that every other difference is read against. Knobs:
   safety    the time-step safety (0.1/0.3 and 0.4/0.9 of the pebble/wall limits; reference 0.25/0.7)
   stiffness E* x 0.1 and x 10 (particles and walls together)
   guard     the stability guard off (reference 0.8)
+  simplify  model only what the scene needs: clumps under 0.5 d50 cut to AR 0.95, under 1 d50 to
+            AR 0.9 (their corner circles and the first of their own greedy circles), and grains
+            with R and S >= 0.8 as discs of the same area
 
 Then ``--combine`` runs two combined settings chosen from the map: "recommended" (each knob at
 its cheapest value whose phi_p is within 1 degree of the reference) and "quick look" (within 3
@@ -56,6 +59,10 @@ KNOBS = {
     "stiffness": [("E* x 0.1", {"modulus": 5e7, "wall_modulus": 5e8}),
                   ("E* x 10", {"modulus": 5e9, "wall_modulus": 5e10})],
     "scale": [("scale 0.3", {"scale": 0.3})],
+    # model only what the scene needs: fewer circles on the small clumps, discs for round grains
+    "simplify": [("small AR 0.95 below 0.5 d50", {"small_ar": 0.95, "small_d50": 0.5}),
+                 ("small AR 0.9 below 1 d50", {"small_ar": 0.9, "small_d50": 1.0}),
+                 ("discs R,S >= 0.8", {"disc_rs": 0.8})],
 }
 # the cheaper direction of each knob, for the combined settings
 CHEAPER = {"inertial": "inertial", "floor": "mass_floor", "fines": "d_cut_mm", "safety": "safety",
@@ -108,7 +115,8 @@ def run_map(a) -> dict:
     for knob, variants in KNOBS.items():
         if knob in a.knobs:
             for label, over in variants:
-                run(knob, label, over)
+                for s in a.knob_seeds:
+                    run(knob, label, over, seed=s)
     if a.big and "scale" in a.knobs:
         run("scale", "scale 0.5", {"scale": 0.5})
     return {"rows": rows}
@@ -124,8 +132,9 @@ def analyse(rows: list) -> dict:
     phis = np.array([r["phi_p"] for r in ref])
     noise = float(np.std(phis, ddof=1)) if len(phis) > 1 else float("nan")
     ar_ref = next((r for r in rows if r["knob"] == "ar" and r["label"] == "AR 0.995"), None)
+    ref_by_seed = {r["seed"]: r for r in ref}
     for r in rows:
-        base = ar_ref if r["knob"] == "ar" else (ref0 if r["knob"] != "reference" else None)
+        base = ar_ref if r["knob"] == "ar" else (ref_by_seed.get(r["seed"], ref0) if r["knob"] != "reference" else None)
         if base is None:
             base = ref0
         r["d_phi_p"] = r["phi_p"] - base["phi_p"]
@@ -143,7 +152,20 @@ def analyse(rows: list) -> dict:
                 pick[knob] = {"label": best["label"], "overrides": best["overrides"],
                               "cost_ratio": best["cost_ratio"], "d_phi_p": best["d_phi_p"]}
         choice[f"within_{tol:g}deg"] = pick
-    return {"noise_floor_phi_p": noise, "reference_phi_p_mean": float(phis.mean()),
+    # variants run on several seeds: the mean difference and its standard error
+    by_label = {}
+    for r in rows:
+        if r["knob"] != "reference":
+            by_label.setdefault(r["label"], []).append(r)
+    multi = {}
+    for label, rs in by_label.items():
+        if len(rs) > 1:
+            d = np.array([r["d_phi_p"] for r in rs])
+            multi[label] = {"seeds": [r["seed"] for r in rs], "d_phi_p_mean": float(d.mean()),
+                            "d_phi_p_se": float(d.std(ddof=1) / np.sqrt(len(d))),
+                            "d_psi_p_mean": float(np.mean([r["d_psi_p"] for r in rs])),
+                            "cost_ratio_median": float(np.median([r["cost_ratio"] for r in rs]))}
+    return {"noise_floor_phi_p": noise, "reference_phi_p_mean": float(phis.mean()), "multi_seed": multi,
             "reference_total_s_median": float(np.median([r["total_s"] for r in ref])), "choice": choice}
 
 
@@ -227,6 +249,8 @@ def main() -> int:
                     help="which knobs (run in the order of KNOBS, ar after them)")
     ap.add_argument("--big", action="store_true", help="also scale 0.5")
     ap.add_argument("--combine", action="store_true", help="run the recommended and quick-look settings")
+    ap.add_argument("--knob-seeds", dest="knob_seeds", type=int, nargs="*", default=[0],
+                    help="seeds of each knob's variants (each compared with the reference of its seed)")
     ap.add_argument("--combine-seeds", dest="combine_seeds", type=int, nargs="*", default=[0])
     ap.add_argument("--library", help="clump library (default: the cached default library)")
     ap.add_argument("--work", type=Path, default=WORK)

@@ -391,3 +391,28 @@ def test_peak_on_an_analytic_curve():
     assert pk.psi_p == pytest.approx(math.degrees(math.atan(0.12)), abs=0.05)
     with pytest.raises(ValueError, match="normal force"):
         peak(ux, uy, ratio, np.zeros_like(ux), window=0.2)
+
+
+@pytest.mark.filterwarnings("ignore:the library is sparse")
+def test_simplified_specimen_options(tmp_path):
+    # small_ar / small_d50 / disc_rs reach the specimen through ShearConfig (cut at small_d50 x
+    # the preset's D50), and impossible values are named before anything runs
+    for kw, what in (({"small_ar": 1.2}, "small_ar"), ({"small_ar": 0.0}, "small_ar"),
+                     ({"small_d50": -1.0}, "small_d50"), ({"disc_rs": 0.0}, "disc_rs"),
+                     ({"disc_rs": 2.0}, "disc_rs")):
+        with pytest.raises(ValueError, match=what):
+            ShearConfig(**kw)
+    lib = cc.ClumpLibrary.build(tmp_path / "l.h5", synthetic=60, seed=4, chunk=30, executor=None, progress=False)
+    try:
+        base = ShearConfig(scale=0.1)
+        full, psd = make_shear_specimen(base, lib)
+        cut, _ = make_shear_specimen(ShearConfig(scale=0.1, small_ar=0.95, small_d50=1.0), lib)
+        assert cut.keys == full.keys
+        d_cut = 1.0 * psd.D50
+        info = cut.info["simplified"]
+        assert info["small_d_mm"] == pytest.approx(d_cut) and info["reduced_small"] > 0
+        fewer = np.diff(cut.offset) < np.diff(full.offset)
+        assert (full.d[fewer] < d_cut).all() and len(cut.circles) < len(full.circles)
+        assert "simplified" not in full.info
+    finally:
+        lib.close()

@@ -150,3 +150,98 @@ def test_corrupt_specimen_files_are_refused(lib, tmp_path):
     flipped.write_bytes(bytes(raw))
     with pytest.raises(ValueError, match="corrupt specimen file"):
         Specimen.load(flipped)
+
+
+def _ar(sp):
+    return sp.area / (np.pi / 4 * sp.d ** 2)
+
+
+def test_small_clumps_cut_to_a_lower_area_ratio(lib):
+    from clumpcore import _core
+
+    psd, shape, _ = preset("IB")
+    kw = dict(vessel_mm=(30, 15), porosity=0.25, seed=3)
+    full = make_specimen(lib, psd, shape, **kw)
+    cut = make_specimen(lib, psd, shape, small_ar=0.95, small_d_mm=0.9, **kw)
+    assert cut.keys == full.keys and np.array_equal(cut.d, full.d)      # the same draws
+    info = cut.info["simplified"]
+    assert info["reduced_small"] > 0 and info["circles_after"] < info["circles_before"]
+    small, changed = full.d < 0.9, np.diff(cut.offset) < np.diff(full.offset)
+    assert changed.sum() == info["reduced_small"] and not (changed & ~small).any()
+    big = ~small
+    for k in np.flatnonzero(big)[:20]:           # the large ones untouched
+        assert np.array_equal(cut.circles[cut.offset[k]:cut.offset[k + 1]],
+                              full.circles[full.offset[k]:full.offset[k + 1]])
+    ar_cut, ar_full = _ar(cut), _ar(full)
+    assert (ar_cut[changed] >= 0.95 - 1e-12).all() and (ar_cut[changed] < ar_full[changed]).all()
+    for k in np.flatnonzero(changed)[:25]:
+        c = cut.circles[cut.offset[k]:cut.offset[k + 1]]
+        f = full.circles[full.offset[k]:full.offset[k + 1]]
+        n = len(c)
+        # a prefix of the library clump (every corner circle in it), moved to its own centroid
+        a, cx, cy, j = _core.union_properties(f[:n])
+        assert np.allclose(c, f[:n] - [cx, cy, 0], atol=1e-12)
+        rec = lib.get(full.keys[k])
+        assert n > int(np.count_nonzero(rec.is_corner))
+        assert cut.area[k] == pytest.approx(a, rel=1e-12) and cut.polar[k] == pytest.approx(j, rel=1e-12)
+        a2, cx2, cy2, _ = _core.union_properties(c)
+        assert abs(cx2) < 1e-12 and abs(cy2) < 1e-12
+        # the shortest such prefix: one circle fewer falls short of the target or leaves the
+        # union in pieces (or would drop a corner circle or the one body circle kept)
+        if n - 1 >= np.count_nonzero(rec.is_corner) + 1:
+            short = _core.union_properties(f[:n - 1])[0] / (np.pi / 4 * cut.d[k] ** 2)
+            assert short < 0.95 or not _connected(f[:n - 1])
+
+
+def _connected(c):
+    """Whether the union of circles c is one piece (breadth-first over overlapping pairs)."""
+    todo, seen = [0], {0}
+    while todo:
+        i = todo.pop()
+        for j in range(len(c)):
+            if j not in seen and np.hypot(*(c[i, :2] - c[j, :2])) < c[i, 2] + c[j, 2]:
+                seen.add(j)
+                todo.append(j)
+    return len(seen) == len(c)
+
+
+def test_prefix_is_the_clump_built_at_that_area_ratio():
+    # the claim behind small_ar: a clump's corner circles and then its greedy circles, cut where
+    # the union reaches a lower AR, are the clump the algorithm builds at that AR (but for the
+    # last circle, which the builder may swap for a smaller one that just reaches the target)
+    import clumpcore as cc
+    from clumpcore import _core, synthetic as sy
+
+    checked = 0
+    for spec in sy.random_specs(6, seed=21):
+        g = cc.grains_from_mask(spec.mask()).grains[0]
+        hi, lo = cc.make_clump(g, ar=0.995), cc.make_clump(g, ar=0.95)
+        target = 0.95 * hi.grain_area
+        c = np.asarray(hi.circles)
+        n = next(k for k in range(1, len(c) + 1) if _core.union_properties(c[:k])[0] >= target)
+        n = max(n, int(np.count_nonzero(hi.is_corner)) + 1)
+        assert abs(n - len(lo.circles)) <= 1
+        m = min(n, len(lo.circles)) - 1                          # all but the last
+        assert np.allclose(c[:m], np.asarray(lo.circles)[:m], atol=1e-9)
+        checked += 1
+    assert checked >= 4
+
+
+def test_round_grains_become_discs_of_the_same_area(lib):
+    psd, shape, _ = preset("IB")
+    kw = dict(vessel_mm=(30, 15), porosity=0.25, seed=3)
+    full = make_specimen(lib, psd, shape, **kw)
+    t = float(np.quantile(np.minimum(full.R, full.S), 0.8))        # the roundest fifth
+    sp = make_specimen(lib, psd, shape, disc_rs=t, **kw)
+    want = (full.R >= t) & (full.S >= t) & (np.diff(full.offset) > 1)
+    one = np.diff(sp.offset) == 1
+    assert want.any() and sp.info["simplified"]["discs"] == want.sum()
+    assert np.array_equal(one, want | (np.diff(full.offset) == 1))
+    k = np.flatnonzero(want)
+    c = sp.circles[sp.offset[k]]
+    assert np.allclose(c[:, :2], 0) and np.allclose(np.pi * c[:, 2] ** 2, full.area[k], rtol=1e-12)
+    assert np.allclose(sp.area[k], full.area[k]) and np.allclose(sp.polar[k], np.pi / 2 * c[:, 2] ** 4)
+    with pytest.raises(ValueError, match="disc_rs"):
+        make_specimen(lib, psd, shape, disc_rs=1.5, **kw)
+    with pytest.raises(ValueError, match="small_ar"):
+        make_specimen(lib, psd, shape, small_ar=0, small_d_mm=1, **kw)

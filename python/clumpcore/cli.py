@@ -530,7 +530,7 @@ def cmd_shear(a) -> int:
                   seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads or 0)
         for name in ("d_cut_mm", "safety", "wall_safety", "friction_shear", "friction_wall",
                      "friction_side", "friction_consolidate", "samples", "vtk_every", "checkpoints",
-                     "prep_checkpoint_steps"):
+                     "prep_checkpoint_steps", "small_ar", "small_d50", "disc_rs"):
             if getattr(a, name) is not None:
                 kw[name] = getattr(a, name)
         cfg = ShearConfig(**kw)
@@ -548,7 +548,7 @@ def cmd_study(a) -> int:
     from .study import run_study
 
     over = {}
-    for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm"):
+    for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm", "small_ar", "small_d50", "disc_rs"):
         if getattr(a, name, None) is not None:
             over[name] = getattr(a, name)
     check_output_dir(a.out, "--out")
@@ -846,6 +846,11 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--mass-floor", dest="mass_floor", type=float, default=0.5,
                     help="bodies lighter than a disc of this x d50 weigh as much (0: off)")
     sh.add_argument("--d-cut-mm", dest="d_cut_mm", type=float, help="drop fines below this size")
+    sh.add_argument("--small-ar", dest="small_ar", type=float,
+                    help="clumps smaller than --small-d50 x d50 keep only the circles reaching this AR")
+    sh.add_argument("--small-d50", dest="small_d50", type=float, help="size below which --small-ar applies, in d50 (0.5)")
+    sh.add_argument("--disc-rs", dest="disc_rs", type=float,
+                    help="grains whose R and S are both at least this become discs of the same area")
     sh.add_argument("--shear-fraction", dest="shear_fraction", type=float, default=0.1,
                     help="shear displacement / box length")
     sh.add_argument("--safety", type=float, help="time step / critical step of pebble contacts")
@@ -881,6 +886,9 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--mass-floor", type=float)
     st.add_argument("--safety", type=float)
     st.add_argument("--d-cut-mm", type=float)
+    st.add_argument("--small-ar", type=float, help="as for shear: small clumps cut to this AR")
+    st.add_argument("--small-d50", type=float, help="as for shear: the size below which --small-ar applies, in d50")
+    st.add_argument("--disc-rs", type=float, help="as for shear: grains with R and S at least this become discs")
     st.add_argument("--threads", type=int)
     st.set_defaults(func=cmd_study)
     ex = sub.add_parser("export", help="a checkpoint, specimen or library records for LAMMPS, YADE, LIGGGHTS, "

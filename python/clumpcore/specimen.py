@@ -149,11 +149,19 @@ def _check_specimen_arrays(a: dict, thickness: float, path) -> None:
 def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 48.0),
                   porosity: float = 0.2, thickness_mm: float = 1.0, k: int = 200,
                   d_cut_mm: float | None = None, seed: int = 0, empty: str = "nearest",
-                  max_particles: int = MAX_PARTICLES, warn_shift: float = 0.02) -> Specimen:
+                  max_particles: int = MAX_PARTICLES, warn_shift: float = 0.02,
+                  small_ar: float | None = None, small_d_mm: float = 0.0,
+                  disc_rs: float | None = None) -> Specimen:
     """Sizes from ``psd`` (equal volume fractions, counts for the vessel), shapes drawn from
     ``shape`` over the locations ``lib`` occupies, a clump uniformly among those stored at each
     drawn location, each scaled to a size assigned at random. ``shape=None`` makes discs (glass
-    beads: no library needed). Reproducible from ``seed``."""
+    beads: no library needed). Reproducible from ``seed``.
+
+    Modelling only what the scene needs (both off by default; see ``simplify_clumps``):
+    ``small_ar``: particles smaller than ``small_d_mm`` keep only the circles that reach this
+    area ratio (their corner circles and the first of the clump's own greedy circles);
+    ``disc_rs``: grains whose R and S are both at least this become one disc of the clump's
+    area (mass and size kept)."""
     w, h = (float(v) for v in vessel_mm)
     if not (w > 0 and h > 0):
         raise ValueError(f"vessel size must be > 0 mm, got {vessel_mm}")
@@ -187,7 +195,7 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
     cnt = lib.counts()[dr.rl, dr.sl]
     start = lib.first_record(dr.rl, dr.sl)
     pick = start + rng.integers(0, cnt)                 # uniform among the clumps stored there
-    xy, r, _, offs = lib.load_geometry()
+    xy, r, corner_all, offs = lib.load_geometry()
     n_c = offs[pick + 1] - offs[pick]
     off = np.concatenate([[0], np.cumsum(n_c)])
     idx = np.repeat(offs[pick] - off[:-1], n_c) + np.arange(off[-1])
@@ -196,10 +204,102 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
     clump_area = lib.column("clump_area")[pick] * d ** 2
     polar = lib.column("inertia")[pick] * d ** 4
     keys = np.stack([lib.RL[pick], lib.SL[pick], lib.id[pick]], 1).astype(np.int32)
+    if small_ar is not None or disc_rs is not None:
+        is_corner = corner_all[idx]
+        circles, off, clump_area, polar, simp = simplify_clumps(
+            circles, off, is_corner, d, lib.R[pick], lib.S[pick], clump_area, polar,
+            small_ar=small_ar, small_d_mm=small_d_mm, disc_rs=disc_rs)
+        info["simplified"] = simp
     info |= {"empty_mass": dr.empty_mass, "empty_policy": dr.policy, "mean_shift": dr.mean_shift,
              "shape": {"mean": list(shape.mean), "cov": [list(c) for c in shape.cov]} if shape.samples is None
              else "empirical"}
     return Specimen(keys, d, lib.R[pick], lib.S[pick], circles, off, clump_area, polar, thickness_mm, info)
+
+
+def simplify_clumps(circles, off, is_corner, d, R, S, area, polar, small_ar=None, small_d_mm=0.0,
+                    disc_rs=None):
+    """Fewer circles where the scene does not need them; returns (circles, offset, area, polar,
+    info) with every changed particle re-centred on its new union's centroid and its area and
+    polar moment exact (``union_properties``).
+
+    * ``small_ar`` (in (0, 1]) for particles with ``d < small_d_mm``: a library clump lists its
+      corner circles first, then the rest in the greedy order the clump was built in (largest
+      gain first), so its shortest prefix whose union reaches ``small_ar`` of the grain's area
+      (π d²/4) is the clump the same algorithm makes at that AR, near enough (its last circle
+      may differ). The prefix keeps every corner circle and at least one other, and grows until
+      its circles form one connected union: corner circles never float free of the body.
+    * ``disc_rs``: particles whose grain R and S are both >= it become one disc of the clump's
+      union area, centred on its centroid.
+
+    ``info``: how many particles changed each way and the circle counts before and after."""
+    from . import _core
+
+    if small_ar is not None and not (0 < small_ar <= 1):
+        raise ValueError(f"small_ar must be in (0, 1], got {small_ar}")
+    if disc_rs is not None and not (0 < disc_rs <= 1):
+        raise ValueError(f"disc_rs must be in (0, 1], got {disc_rs}")
+    if not (small_d_mm >= 0 and math.isfinite(small_d_mm)):
+        raise ValueError(f"small_d_mm must be >= 0, got {small_d_mm}")
+    n = len(d)
+    area, polar = np.array(area, float), np.array(polar, float)
+    parts = [circles[off[i]:off[i + 1]] for i in range(n)]
+    n_disc = n_small = 0
+
+    def connected(c):
+        if len(c) < 2:
+            return True
+        dd = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+        link = dd < (c[:, None, 2] + c[None, :, 2])
+        seen = np.zeros(len(c), bool)
+        seen[0] = True
+        while True:
+            grow = seen | link[seen].any(axis=0)
+            if (grow == seen).all():
+                return bool(seen.all())
+            seen = grow
+
+    def recentre(i, c):
+        a, cx, cy, j = _core.union_properties(c)
+        parts[i] = c - np.array([cx, cy, 0.0])
+        area[i], polar[i] = a, j
+
+    for i in range(n):
+        c = parts[i]
+        if len(c) <= 1:
+            continue
+        if disc_rs is not None and R[i] >= disc_rs and S[i] >= disc_rs:
+            r = math.sqrt(area[i] / math.pi)
+            parts[i] = np.array([[0.0, 0.0, r]])
+            polar[i] = 0.5 * math.pi * r ** 4
+            n_disc += 1
+            continue
+        if small_ar is not None and d[i] < small_d_mm:
+            target = small_ar * math.pi / 4 * d[i] ** 2
+            nc = int(np.count_nonzero(is_corner[off[i]:off[i + 1]]))
+            lo = min(len(c), nc + 1)            # every corner and one more circle at least
+            if _core.union_properties(c[:lo])[0] < target:
+                hi = len(c)                      # the shortest prefix reaching the target
+                while hi - lo > 1:
+                    mid = (lo + hi) // 2
+                    if _core.union_properties(c[:mid])[0] >= target:
+                        hi = mid
+                    else:
+                        lo = mid
+                k = hi
+            else:
+                k = lo
+            while k < len(c) and not connected(c[:k]):
+                k += 1
+            if k < len(c):
+                recentre(i, c[:k])
+                n_small += 1
+    m0 = len(circles)
+    counts = np.array([len(p) for p in parts])
+    off2 = np.concatenate([[0], np.cumsum(counts)]).astype(off.dtype)
+    out = np.concatenate(parts) if n else circles[:0]
+    info = {"discs": n_disc, "reduced_small": n_small, "small_ar": small_ar, "small_d_mm": small_d_mm,
+            "disc_rs": disc_rs, "circles_before": int(m0), "circles_after": int(len(out))}
+    return out, off2, area, polar, info
 
 
 def _ks(sample, cdf) -> float:

@@ -84,6 +84,9 @@ class ShearConfig:
     ar: float | None = None              # clump AR of the library (informational; the library decides)
     mass_floor: float = 0.5              # bodies lighter than a disc of mass_floor · d50 weigh as much (0: off)
     d_cut_mm: float | None = None        # drop fines below this size (None: the preset's)
+    small_ar: float | None = None        # clumps smaller than small_d50 · d50 cut to this AR (None: off)
+    small_d50: float = 0.5               # ... the size below which small_ar applies, in d50
+    disc_rs: float | None = None         # grains with R and S both >= this become discs (None: off)
     shear_fraction: float = 0.10         # shear displacement / box length
     band_d50: float = 10.0               # shear band thickness assumed for the rate, in d50
     friction_consolidate: float | None = None   # None: 0 (dense) or 0.3 (loose)
@@ -166,6 +169,12 @@ class ShearConfig:
                              f"got {self.prep_checkpoint_steps!r}")
         if self.threads < 0:
             raise ValueError(f"threads must be >= 0 (0: all cores), got {self.threads}")
+        if self.small_ar is not None and not 0 < self.small_ar <= 1:
+            raise ValueError(f"small_ar must be in (0, 1] (None: off), got {self.small_ar}")
+        if not (self.small_d50 >= 0 and math.isfinite(self.small_d50)):
+            raise ValueError(f"small_d50 must be >= 0, got {self.small_d50}")
+        if self.disc_rs is not None and not 0 < self.disc_rs <= 1:
+            raise ValueError(f"disc_rs must be in (0, 1] (None: off), got {self.disc_rs}")
 
     @property
     def mu_consolidate(self) -> float:

@@ -68,7 +68,10 @@ def make_shear_specimen(cfg: ShearConfig, lib=None):
     L, H = (v * cfg.scale for v in cfg.box_mm)
     d_cut = cfg.d_cut_mm if cfg.d_cut_mm is not None else extra.get("d_cut_mm")
     spec = make_specimen(lib, psd, shape, vessel_mm=(L, H), porosity=cfg.porosity,
-                         thickness_mm=cfg.thickness_mm, seed=cfg.seed, d_cut_mm=d_cut)
+                         thickness_mm=cfg.thickness_mm, seed=cfg.seed, d_cut_mm=d_cut,
+                         small_ar=cfg.small_ar,
+                         small_d_mm=cfg.small_d50 * float(psd.D50) if cfg.small_ar is not None else 0.0,
+                         disc_rs=cfg.disc_rs)
     if spec.N == 0:
         raise ValueError(f"the {L:.3g} x {H:.3g} mm box holds no particle of {cfg.preset} (raise scale)")
     return spec, psd
