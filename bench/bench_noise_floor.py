@@ -25,7 +25,6 @@ error, so a shape's error splits into what the noise forces and what the method 
 Prints one JSON object (and a markdown table on stderr); deterministic."""
 import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
