@@ -134,9 +134,12 @@ def analyse(rows: list) -> dict:
     ar_ref = next((r for r in rows if r["knob"] == "ar" and r["label"] == "AR 0.995"), None)
     ref_by_seed = {r["seed"]: r for r in ref}
     for r in rows:
-        base = ar_ref if r["knob"] == "ar" else (ref_by_seed.get(r["seed"], ref0) if r["knob"] != "reference" else None)
-        if base is None:
+        if r["knob"] == "ar" and ar_ref is not None:
+            base = ar_ref
+        elif r["knob"] == "reference":
             base = ref0
+        else:
+            base = ref_by_seed.get(r["seed"], ref0)
         r["d_phi_p"] = r["phi_p"] - base["phi_p"]
         r["d_psi_p"] = r["psi_p"] - base["psi_p"]
         r["cost_ratio"] = r["total_s"] / base["total_s"]
