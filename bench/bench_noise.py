@@ -12,7 +12,10 @@ lengths and sizes, three seeds each (pixel phase and noise field), and measures 
 
 reporting the mean and max |R - R_exact| per setting and the estimated noise level.
 
-    .venv/bin/python bench/bench_noise.py [--quick] [--out FILE]
+    .venv/bin/python bench/bench_noise.py [--quick] [--out FILE] [--params JSON]
+
+``--params``: measurement parameters for both columns (e.g. '{"corner_wedge_flank": 0,
+"noise_arc_merge": 0}': 0.9.1's corner fits).
 
 Prints one JSON object (and a markdown table on stderr). Seeds are fixed: the same run gives
 the same numbers."""
@@ -67,6 +70,7 @@ def main():
     ap.add_argument("--sizes", type=int, nargs="*", default=[100, 200, 300])
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--params", type=json.loads, default={}, help="measurement parameters (JSON)")
     a = ap.parse_args()
     settings = [(0.0, 4.0)] + [(amp, c) for amp in AMPLITUDES[1:] for c in CORRELATIONS]
     sizes = a.sizes
@@ -78,14 +82,14 @@ def main():
     for d in sizes:
         for amp, corr in settings:
             gs = noisy_grains(amp, corr, d, seeds)
-            e_new, nz = errors(gs)
-            e_old, _ = errors(gs, noise_px=0)
+            e_new, nz = errors(gs, **a.params)
+            e_old, _ = errors(gs, **{**a.params, "noise_px": 0})
             rows.append({"d_px": d, "noise_px": amp, "corr_px": corr, "shapes": len(EXACT),
                          "estimated_noise_median": float(np.median(nz)),
                          "default": summary(e_new), "as_clean": summary(e_old)})
             print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     out = {"version": cc.__version__, "date": time.strftime("%Y-%m-%d"), "wall_s": time.perf_counter() - t0,
-           "rows": rows}
+           "params": a.params, "rows": rows}
     print("| d px | noise px | corr px | est. level | default: mean / max abs error | as clean (noise_px=0): mean / max |",
           file=sys.stderr)
     print("|---|---|---|---|---|---|", file=sys.stderr)

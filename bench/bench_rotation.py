@@ -1,6 +1,6 @@
 """Accuracy check: how much R and S of real grains change when the image is rotated.
 
-    .venv/bin/python bench/bench_rotation.py [--data ../shared/data/grains] [--min-d 200]
+    .venv/bin/python bench/bench_rotation.py [--data ../shared/data/grains] [--min-d 200] [--params JSON]
 
 o1.png is rotated as an image (as in tests/test_shape.py). Each barton_creek_mask.png grain
 with an equal-area diameter of at least --min-d pixels is redrawn from its traced outline into
@@ -43,16 +43,18 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", default=os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "grains"))
     ap.add_argument("--min-d", type=float, default=200.0, help="smallest equal-area diameter, px")
+    ap.add_argument("--params", type=json.loads, default={},
+                    help="measurement parameters (JSON), e.g. '{\"corner_wedge_flank\": 0, \"noise_arc_merge\": 0}'")
     a = ap.parse_args()
     sets = {"o1.png": from_image(os.path.join(a.data, "o1.png"))}
     for g in cc.read_grains(os.path.join(a.data, "barton_creek_mask.png"), min_area=2000).grains:
         if 2 * np.sqrt(g.area_px / np.pi) >= a.min_d:
             sets[f"barton_creek label {g.label}"] = rotate_all(cc.mask_of_outline(g.outline))
-    res = {"angles": ANGLES, "min_d_px": a.min_d, "grains": {}}
+    res = {"version": cc.__version__, "angles": ANGLES, "min_d_px": a.min_d, "params": a.params, "grains": {}}
     for name, s in sets.items():
         row = {}
         for meth in METHODS:
-            ms = [cc.measure(g, corner_method=meth) for g in s]
+            ms = [cc.measure(g, **{**a.params, "corner_method": meth}) for g in s]
             row["d_px"] = ms[0].d
             row[meth] = {"R": [m.R for m in ms], "R_spread": spread([m.R for m in ms])}
             row["S"], row["S_spread"] = [m.S for m in ms], spread([m.S for m in ms])

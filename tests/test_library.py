@@ -104,6 +104,29 @@ def test_build_into_a_folder_that_does_not_exist(tmp_path):
         lib.close()
 
 
+def test_a_library_from_an_older_roundness_warns_once(tmp_path, small_lib):
+    # its clumps are filed by the R of the clumpcore that built it: from before 0.9.2's wedge
+    # refit, angular grains are filed about 0.02 higher than grains measured now
+    import shutil
+    import warnings
+
+    import h5py
+
+    for gen, warns in (("clumpcore 0.9.1", True), ("clumpcore 0.9.2", False), ("clumpcore 1.0.0rc1", False)):
+        p = tmp_path / f"{gen.split()[1]}.h5"
+        shutil.copy(small_lib.path, p)
+        with h5py.File(p, "r+") as f:
+            f.attrs["generator"] = gen
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            ClumpLibrary.open(p).close()
+            ClumpLibrary.open(p).close()          # once per file
+        msgs = [str(x.message) for x in w]
+        assert len(msgs) == (1 if warns else 0), (gen, msgs)
+        if warns:
+            assert "0.9.1" in msgs[0] and "rebuild" in msgs[0]
+
+
 def test_real_grains_with_duplicates_and_rejections(tmp_path, grains_dir):
     with ThreadPoolExecutor(2) as ex:
         lib = ClumpLibrary.build(tmp_path / "r.h5", sources=[grains_dir / "o1.png", grains_dir / "o1.png"],

@@ -65,6 +65,47 @@ def test_noisy_outlines_measure_close_to_the_exact_roundness():
     assert abs(e[disc[0]]) < 1e-9
 
 
+@pytest.fixture(scope="module")
+def noisy_six_seeds():
+    """bench_noise_floor.py's setting: 1 px noise at 4 px correlation, 6 seeds, 200 and 300 px"""
+    return {d: noisy_grains(1.0, 4.0, d, range(6)) for d in (200, 300)}
+
+
+def test_noisy_outlines_meet_the_accuracy_target(noisy_six_seeds):
+    # the target of segmentation-like noise (1 px / 4 px) at d >= 200 px: mean |R - exact| <=
+    # 0.025 and max <= 0.06 over the 13 shapes x 6 seeds. 0.9.2 measured 0.012 / 0.041 (200 px)
+    # and 0.007 / 0.031 (300 px); the Cramer-Rao floor is 0.010 / 0.006 (bench_noise_floor.py)
+    for d, gs in noisy_six_seeds.items():
+        a = np.abs(errors(gs)[0])
+        assert a.mean() <= 0.025 and a.max() <= 0.06, (d, a.mean(), a.max())
+
+
+def test_the_wedge_refit_removes_the_gentle_corner_bias(noisy_six_seeds):
+    # the rounded hexagon's 60 degree corners, found on the noise-widened window, were fitted over
+    # part of their flats: 0.9.1 read them +0.071 too round at 200 px (bias over 6 seeds)
+    gs = noisy_six_seeds[200]
+    hexagon = [i for i, (g, R) in enumerate(gs) if EXACT[i // 6].name == "rounded 6-gon"]
+    assert len(hexagon) == 6
+    bias_without = errors([gs[i] for i in hexagon], corner_wedge_flank=0)[0].mean()
+    bias_with = errors([gs[i] for i in hexagon])[0].mean()
+    assert bias_without > 0.05, bias_without
+    assert abs(bias_with) < 0.03, bias_with      # 0.9.2: +0.019 (floor sd of one grain 0.022)
+
+
+def test_an_arc_cut_by_curvature_noise_is_refitted_whole(noisy_six_seeds):
+    # the rectangle whose corners are 0.75/0.59/0.47/0.74 r_ins at 300 px: noise cut its large
+    # arcs into up to 6 pieces whose short fits read small (R -0.13 on one seed in 0.9.1)
+    gs = noisy_six_seeds[300]
+    k = [i for i, s in enumerate(EXACT) if s.name.startswith("rectangle with corners 0.75")][0]
+    sub = gs[6 * k:6 * k + 6]
+    apart, _ = errors(sub, noise_arc_merge=0)
+    merged, _ = errors(sub)
+    assert np.abs(apart).max() > 0.1, apart
+    assert np.abs(merged).max() < 0.045, merged   # 0.9.2: 0.030
+    n = [m.n_corners for m in cc.measure_many([g for g, _ in sub], progress=False)[0]]
+    assert max(n) <= 5, n
+
+
 def test_clean_outlines_keep_their_accuracy():
     for d in (200, 300):
         e, _ = errors(noisy_grains(0.0, 4.0, d, [0, 1]))

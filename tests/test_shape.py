@@ -82,13 +82,14 @@ def test_R_converges_with_resolution():
 
 
 def test_curvature_method_bias_on_sharp_corners_is_bounded():
-    # known limit of the default method, kept visible: corners that turn 45 degrees over an arc
-    # shorter than the curvature window are fitted slightly too wide (measured +0.029..+0.039 at
-    # 300 and 1000 px); the bound catches any drift beyond that
+    # corners that turn 45 degrees over an arc shorter than the curvature window were fitted
+    # over part of their flats, too wide: +0.030..+0.041 at 300 and 1000 px without the rounded
+    # wedge refit (corner_wedge_flank=0), -0.000..+0.021 with it (0.9.2)
     shp = sy.rounded_polygon(8, 1.0, 0.1)
     for d in (300, 1000):
         for a in (0.0, 0.4):
-            assert abs(measure_raster(shp, d, a).R - shp.R) < 0.045
+            assert abs(measure_raster(shp, d, a).R - shp.R) < 0.028
+            assert measure_raster(shp, d, a, corner_wedge_flank=0).R - shp.R > 0.028
 
 
 def test_both_corner_methods_agree_on_exact_outlines():

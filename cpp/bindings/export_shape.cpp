@@ -86,6 +86,10 @@ void export_shape(pyb::module_& m) {
       .def_readwrite("noise_fit_tolerance", &RoundnessParams::noise_fit_tolerance)
       .def_readwrite("noise_window", &RoundnessParams::noise_window)
       .def_readwrite("corner_merge_gap", &RoundnessParams::corner_merge_gap)
+      .def_readwrite("corner_wedge_flank", &RoundnessParams::corner_wedge_flank)
+      .def_readwrite("corner_wedge_straight", &RoundnessParams::corner_wedge_straight)
+      .def_readwrite("noise_arc_merge", &RoundnessParams::noise_arc_merge)
+      .def_readwrite("noise_merge_floor_px", &RoundnessParams::noise_merge_floor_px)
       .def_readwrite("noise_window_floor_px", &RoundnessParams::noise_window_floor_px)
       .def("check", &RoundnessParams::check);
   m.def(

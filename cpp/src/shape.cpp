@@ -67,6 +67,13 @@ void RoundnessParams::check() const {
   if (!std::isfinite(corner_merge_gap)) bad("corner_merge_gap", corner_merge_gap, "must be finite (< 0: no merging)");
   if (!(noise_window_floor_px >= 0) || !std::isfinite(noise_window_floor_px))
     bad("noise_window_floor_px", noise_window_floor_px, "must be >= 0");
+  if (!(noise_arc_merge >= 0) || !std::isfinite(noise_arc_merge)) bad("noise_arc_merge", noise_arc_merge, "must be >= 0 (0: off)");
+  if (!(noise_merge_floor_px > 0) || !std::isfinite(noise_merge_floor_px))
+    bad("noise_merge_floor_px", noise_merge_floor_px, "must be > 0");
+  if (!(corner_wedge_flank >= 0) || !std::isfinite(corner_wedge_flank))
+    bad("corner_wedge_flank", corner_wedge_flank, "must be >= 0 (0: off)");
+  if (!(corner_wedge_straight > 0) || !std::isfinite(corner_wedge_straight))
+    bad("corner_wedge_straight", corner_wedge_straight, "must be > 0");
 }
 
 int Measurement::RL() const { return static_cast<int>(std::lround(100.0 * R)); }
@@ -439,7 +446,7 @@ class CurvatureCorners {
       : s_(s), inside_(s), dist_(s), r_ins_(r_ins), prm_(prm),
         tol_((prm.pixel_tolerance + prm.noise_tolerance * noise_px) * scale),
         fit_tol_((prm.pixel_tolerance + prm.noise_fit_tolerance * noise_px) * scale),
-        scale_(scale), n_(static_cast<int>(s.size())) {
+        scale_(scale), n_(static_cast<int>(s.size())), merge_factor_(prm.noise_arc_merge * smoothstep(noise_px / prm.noise_merge_floor_px - 1)) {
     // an outline that one circle fits within tolerance is a disc: a single corner, R = 1. Such
     // an outline lies inside the circle grown by the tolerance, which bounds its area: a grain
     // with more area cannot pass, and the whole-outline fit is skipped
@@ -483,6 +490,8 @@ class CurvatureCorners {
       i = j;
     }
     merge_coincident(out);
+    merge_refit(out);
+    wedge_all(out);
     return out;
   }
 
@@ -556,7 +565,7 @@ class CurvatureCorners {
     auto same = [this](const Corner& a, const Corner& b) {
       const double lo = std::min(a.circle.r, b.circle.r), hi = std::max(a.circle.r, b.circle.r);
       const double gap = (b.first - a.last + n_) % n_ - 1.0;  // outline points between the arcs
-      return lo >= 0.8 * hi && (a.circle.c - b.circle.c).norm() <= 0.5 * lo && gap <= prm_.corner_merge_gap * lo;
+      return lo >= 0.8 * hi && (a.circle.c - b.circle.c).norm() <= 0.5 * lo && gap * prm_.spacing <= prm_.corner_merge_gap * lo;
     };
     auto arc = [this](const Corner& c) { return static_cast<double>((c.last - c.first + n_) % n_ + 1); };
     for (size_t i = 0; cs.size() > 1 && i < cs.size();) {
@@ -573,6 +582,139 @@ class CurvatureCorners {
       cs.erase(cs.begin() + static_cast<long>(k));
       if (k < i) --i;        // the wrapped pair: the first corner was removed
       if (i > 0) --i;        // the merged corner may now coincide with the one before it
+    }
+  }
+
+  // a line through pts: point, unit direction (principal axis, oriented along the order of
+  // the points) and rms normal residual
+  static void line_fit(const Polygon& pts, Vec2& p0, Vec2& t, double& rms) {
+    Vec2 m{0, 0};
+    for (const Vec2& q : pts) m += q;
+    m /= static_cast<double>(pts.size());
+    double sxx = 0, sxy = 0, syy = 0;
+    for (const Vec2& q : pts) {
+      const Vec2 d = q - m;
+      sxx += d.x() * d.x(), sxy += d.x() * d.y(), syy += d.y() * d.y();
+    }
+    const double ang = 0.5 * std::atan2(2 * sxy, sxx - syy);
+    t = {std::cos(ang), std::sin(ang)};
+    if (t.dot(pts.back() - pts.front()) < 0) t = -t;
+    double e = 0;
+    for (const Vec2& q : pts) e += std::pow(cross(t, q - m), 2);
+    rms = std::sqrt(e / pts.size());
+    p0 = m;
+  }
+
+  // Gentle corners found on a noise-widened curvature window are fitted over part of their
+  // flats, which biases their radii up. Refit each corner as a rounded wedge: the two flank
+  // lines fitted to the whole outline between its arc and its neighbours' arcs, the circle
+  // tangent to both, its radius the least-squares fit (golden section over 0.02..2 times the
+  // circle's) of the rounded wedge to the arc and up to one radius of each flank. Only where
+  // both flanks are at least corner_wedge_flank radii long and straight (rms about their line)
+  // within corner_wedge_straight times the fit allowance, and the wedge turns by 15..165
+  // degrees. A gentle corner's radius moves its outline little, so single radii scatter
+  // (several px at 200 px under 1 px noise: the information floor), but without the bias; the
+  // corner keeps its weight.
+  void wedge_all(std::vector<Corner>& cs) const {
+    if (!(prm_.corner_wedge_flank > 0) || cs.size() < 2) return;
+    const int nc = static_cast<int>(cs.size());
+    // flank j: the outline between corner j's last point and corner j+1's first
+    std::vector<Vec2> fp(nc), ft(nc);
+    std::vector<int> ok(nc, 0);
+    for (int j = 0; j < nc; ++j) {
+      const Corner &a = cs[j], &b = cs[(j + 1) % nc];
+      const int len = (b.first - a.last + n_) % n_ - 1;
+      const double rmin = std::min(a.circle.r, b.circle.r);
+      if (len * prm_.spacing < std::max(prm_.min_corner_points * prm_.spacing, prm_.corner_wedge_flank * rmin)) continue;
+      Polygon pts;
+      for (int i = 1; i <= len; ++i) pts.push_back(pt(a.last + i));
+      double e;
+      line_fit(pts, fp[j], ft[j], e);
+      const double allow = prm_.corner_wedge_straight * (prm_.fit_tolerance * rmin + fit_tol_);
+      ok[j] = e <= allow;
+    }
+    std::vector<Circle> nw(nc);
+    for (int j = 0; j < nc; ++j) {
+      nw[j] = cs[j].circle;
+      const int jp = (j + nc - 1) % nc;
+      if (!ok[j] || !ok[jp]) continue;
+      const Vec2 &pa = fp[jp], &ta = ft[jp], &pb = fp[j], &tb = ft[j];
+      const double turn = std::atan2(cross(ta, tb), ta.dot(tb));
+      if (!(turn > 15 * M_PI / 180 && turn < 165 * M_PI / 180)) continue;
+      const double den = cross(ta, tb);
+      const Vec2 V = pa + (cross(pb - pa, tb) / den) * ta;
+      Vec2 bis = tb - ta;
+      bis /= bis.norm();
+      const double sh = std::sin(0.5 * (M_PI - turn));
+      const Corner& c = cs[j];
+      const int arc = (c.last - c.first + n_) % n_ + 1;
+      const int m = static_cast<int>(std::lround(c.circle.r / prm_.spacing));  // points in one radius
+      const int before = std::min(m, (c.first - cs[jp].last + n_) % n_ - 1);
+      const int after = std::min(m, (cs[(j + 1) % nc].first - c.last + n_) % n_ - 1);
+      Polygon all;
+      for (int i = -before; i < arc + after; ++i) all.push_back(pt(c.first + i));
+      auto cost = [&](double r) {
+        const Vec2 C = V + bis * (r / sh);
+        const double ua = ta.dot(C - pa), ub = tb.dot(C - pb);
+        double e = 0;
+        for (const Vec2& q : all) {
+          double d;
+          if (ta.dot(q - pa) < ua) d = cross(ta, q - pa);
+          else if (tb.dot(q - pb) > ub) d = cross(tb, q - pb);
+          else d = (q - C).norm() - r;
+          e += d * d;
+        }
+        return e;
+      };
+      double lo = 0.02 * c.circle.r, hi = 2.0 * c.circle.r;
+      const double g = 0.5 * (std::sqrt(5.0) - 1);
+      double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = cost(x1), f2 = cost(x2);
+      for (int it = 0; it < 40; ++it) {
+        if (f1 < f2) hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = cost(x1);
+        else lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = cost(x2);
+      }
+      const double r = 0.5 * (lo + hi);
+      const Vec2 C = V + bis * (r / sh);
+      if (!inside_(C)) continue;
+      nw[j] = {C, std::min({r, r_ins_, (dist_(C) + tol_) / prm_.inside_factor})};
+    }
+    for (int j = 0; j < nc; ++j) cs[j].circle = nw[j];
+  }
+
+  // Neighbouring corners (arcs at most the smaller radius apart) that one circle fits over
+  // both arcs and the gap, with an rms residual within noise_arc_merge (ramped in over the
+  // noise level) times the fit allowance, are one arc that curvature noise cut: replaced by
+  // that circle, with the larger weight.
+  void merge_refit(std::vector<Corner>& cs) const {
+    if (!(merge_factor_ > 0)) return;
+    for (size_t i = 0; cs.size() > 1 && i < cs.size();) {
+      const size_t k = (i + 1) % cs.size();
+      const Corner &a = cs[i], &b = cs[k];
+      const double lo_r = std::min(a.circle.r, b.circle.r);
+      const int gap = (b.first - a.last + n_) % n_ - 1;
+      const int len = (b.last - a.first + n_) % n_ + 1;
+      if (gap * prm_.spacing > lo_r || len >= n_ / 2) { ++i; continue; }
+      Polygon pts;
+      pts.reserve(len);
+      for (int j = 0; j < len; ++j) pts.push_back(pt(a.first + j));
+      const Circle c = fit_circle(pts);
+      bool ok = std::isfinite(c.r) && inside_(c.c);
+      if (ok) {
+        double sum = 0;
+        for (const Vec2& q : pts) sum += std::pow((q - c.c).norm() - c.r, 2);
+        ok = std::sqrt(sum / len) <= merge_factor_ * (prm_.fit_tolerance * c.r + fit_tol_);
+        const int mid = a.first + len / 2;
+        ok = ok && cross(pt(mid + 1) - pt(mid - 1), c.c - pt(mid)) > 0;
+      }
+      if (!ok) { ++i; continue; }
+      Corner m = a;
+      m.circle = {c.c, std::min({c.r, r_ins_, (dist_(c.c) + tol_) / prm_.inside_factor})};
+      m.last = b.last;
+      m.weight = std::max(a.weight, b.weight);
+      cs[i] = m;
+      cs.erase(cs.begin() + static_cast<long>(k));
+      if (k < i) --i;
+      if (i > 0) --i;
     }
   }
 
@@ -625,6 +767,7 @@ class CurvatureCorners {
   double fit_tol_;  // ... and of the corner fits
   double scale_;
   int n_;
+  double merge_factor_;  // noise_arc_merge, ramped in over the noise level
   const std::vector<double>* k_ = nullptr;
   Corner disc_;
   bool is_disc_ = false;

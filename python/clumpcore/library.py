@@ -188,11 +188,36 @@ def _worker_init() -> None:
             pass
 
 
+# the first version whose roundness a library built by an older one does not share: 0.9.2
+# refits corners between straight flanks as rounded wedges (angular synthetic grains at 128 px
+# read R -0.02 lower on average, sd 0.02; bench/RESULTS.md "Roundness at the information floor")
+ROUNDNESS_CHANGED_IN = (0, 9, 2)
+_warned_old: set = set()
+
+
+def _warn_if_older_roundness(path: str, generator) -> None:
+    """Warn (once per file) when the library was built by a clumpcore whose R measurement
+    differs from this one's: its clumps are filed by the older R, while grains measured now
+    are not, so a specimen drawn for them is matched against slightly different R."""
+    import re
+    import warnings
+
+    m = re.fullmatch(r"clumpcore (\d+)\.(\d+)\.(\d+)\S*", str(generator or ""))
+    if not m or tuple(int(x) for x in m.groups()) >= ROUNDNESS_CHANGED_IN or path in _warned_old:
+        return
+    _warned_old.add(path)
+    warnings.warn(f"{path}: built by {generator}, whose roundness measurement predates "
+                  f"{'.'.join(map(str, ROUNDNESS_CHANGED_IN))} (rounded-wedge corner fits: angular grains now read "
+                  f"R about 0.02 lower); rebuild it (delete the file for the default library) so that "
+                  f"its R matches grains measured now", stacklevel=3)
+
+
 def _abandon(executor) -> None:
     """Stop a process pool now: queued chunks cancelled, running ones killed (finished chunks
     are already on disk). A plain shutdown would wait for them, and at interpreter exit it can
     hang when the pool was interrupted mid-result."""
     procs = list(getattr(executor, "_processes", {}).values())
+    manager = getattr(executor, "_executor_manager_thread", None)  # shutdown() forgets it
     executor.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         try:
@@ -201,6 +226,12 @@ def _abandon(executor) -> None:
             pass
     for p in procs:
         p.join(timeout=5)
+    # let the pool's manager thread close its wake-up pipe before the interpreter exits: on
+    # Python 3.11 the exit hook of concurrent.futures can otherwise write to the pipe as the
+    # thread closes it, printing "OSError: Bad file descriptor" after a Ctrl-C (seen on a busy
+    # machine in tests/test_faults.py::test_ctrl_c_exits_130_quietly)
+    if manager is not None:
+        manager.join(timeout=5)
 
 
 def _stop_pool(executor, own: bool, bar, failed: bool = False) -> bool:
@@ -645,6 +676,7 @@ class ClumpLibrary:
         except (OSError, KeyError) as e:      # a Fletcher-32 checksum mismatch lands here
             f.close()
             raise ValueError(f"{path}: corrupt library (a dataset fails to read: {e})") from None
+        _warn_if_older_roundness(path, f.attrs.get("generator"))
         return lib
 
     def _validate_map(self) -> None:

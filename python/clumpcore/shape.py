@@ -40,7 +40,7 @@ _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_d
                 "curvature_window_px", "corner_split", "corner_level", "corner_softness",
                 "resolved_radius_px", "run_hysteresis", "sphericity_tie_px", "window_phases", "window_spread",
                 "smoothing_phases", "smoothing_spread", "noise_px", "noise_est_window_px", "noise_floor_px",
-                "noise_tolerance", "noise_fit_tolerance", "noise_window", "noise_window_floor_px", "corner_merge_gap", "sphericity_ties")
+                "noise_tolerance", "noise_fit_tolerance", "noise_window", "noise_window_floor_px", "corner_merge_gap", "corner_wedge_flank", "corner_wedge_straight", "noise_arc_merge", "noise_merge_floor_px", "sphericity_ties")
 
 
 def params(**kw) -> RoundnessParams:

@@ -94,6 +94,21 @@ struct RoundnessParams {
   double noise_fit_tolerance = 4;
   double noise_window = 8;
   double noise_window_floor_px = 0.15;
+  // Two refinements of the curvature corners (0.9.2). corner_wedge_flank: a corner between two
+  // straight flanks (each at least corner_wedge_flank radii long, straight within
+  // corner_wedge_straight times the fit allowance) is refitted as a rounded wedge: the flank
+  // lines fitted to the whole outline between it and its neighbours, the circle tangent to
+  // both. A gentle corner found on the noise-widened window is otherwise fitted over part of
+  // its flats and reads too large (a hexagon's corners at 200 px under 1 px noise: R +0.07).
+  // 0: off. noise_arc_merge: on a noisy outline, neighbouring corners whose arcs (at most one
+  // radius of outline apart) one circle fits with an rms residual within noise_arc_merge times
+  // the fit allowance are one arc that curvature noise cut (a 0.75 r_ins arc in up to 6 pieces
+  // at 300 px); the factor ramps in (smoothstep) over noise levels noise_merge_floor_px to
+  // twice that, so real masks (levels 0-0.17) are untouched and no level switches it on at once.
+  double corner_wedge_flank = 1.0;
+  double corner_wedge_straight = 1.0;
+  double noise_arc_merge = 0.5;
+  double noise_merge_floor_px = 0.15;
   void check() const;
 };
 
