@@ -669,7 +669,7 @@ class CurvatureCorners {
       double lo = 0.02 * c.circle.r, hi = 2.0 * c.circle.r;
       const double g = 0.5 * (std::sqrt(5.0) - 1);
       double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = cost(x1), f2 = cost(x2);
-      for (int it = 0; it < 40; ++it) {
+      for (int it = 0; it < 24; ++it) {  // the bracket shrinks to 1e-5 of itself: < 0.001 px
         if (f1 < f2) hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = cost(x1);
         else lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = cost(x2);
       }
