@@ -4,8 +4,14 @@ median of 5 repeats per set. Prints one JSON line per set.
 
     .venv/bin/python bench/bench_wedge_cost.py
 """
-import sys, time, json, numpy as np
-sys.path.insert(0,'bench')
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clumpcore as cc
 from bench_noise import noisy_grains
 from bench_measure import SHAPES
