@@ -84,7 +84,57 @@ TEST_CASE("corners of different radii count alike in the mean") {
   CHECK(std::abs(m.R - 21.75 / 60) <= 0.03);
 }
 
+// a regular hexagon of apothem `ap` whose corners are rounded with radius rc, its boundary moved
+// along the normal by `amp` times a fixed sum of sinusoids (wavelengths 9-23 px)
+static Polygon rounded_hexagon(double ap, double rc, double amp) {
+  Polygon p;
+  const double a = ap - rc;  // apothem of the core polygon
+  for (int k = 0; k < 6; ++k) {
+    const double th0 = (k - 0.5) * M_PI / 3;
+    const Vec2 c = (a / std::cos(M_PI / 6)) * Vec2(std::cos(th0 + M_PI / 6), std::sin(th0 + M_PI / 6));
+    const Vec2 next = (a / std::cos(M_PI / 6)) * Vec2(std::cos(th0 + M_PI / 2), std::sin(th0 + M_PI / 2));
+    for (int i = 0; i < 40; ++i) {  // the arc
+      const double t = th0 + (M_PI / 3) * i / 40.0;
+      p.push_back(c + rc * Vec2(std::cos(t), std::sin(t)));
+    }
+    const Vec2 nrm(std::cos(th0 + M_PI / 3), std::sin(th0 + M_PI / 3));
+    for (int i = 0; i < 200; ++i) p.push_back(c + rc * nrm + (next - c) * (i / 200.0));  // the flat
+  }
+  double s = 0;
+  Polygon q(p.size());
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (i) s += (p[i] - p[i - 1]).norm();
+    const Vec2 n = p[i].normalized();
+    q[i] = p[i] + amp * (0.5 * std::sin(s / 9 * 2 * M_PI) + 0.35 * std::sin(s / 14 * 2 * M_PI + 1) +
+                         0.3 * std::sin(s / 23 * 2 * M_PI + 2)) * n;
+  }
+  return q;
+}
+
+TEST_CASE("gentle corners between straight flanks are fitted as rounded wedges") {
+  // apothem 100, corners of radius 13: R = 0.13. A circle fitted where the curvature is high
+  // takes in part of the flats on a widened window (noise_px 0.4 widens it 3x): too round
+  const Polygon p = rounded_hexagon(100, 13, 0.6);
+  RoundnessParams prm;
+  prm.noise_px = 0.4;  // given, so the window widening and the arc merge both apply
+  const Measurement with = measure(p, prm);
+  prm.corner_wedge_flank = 0;
+  const Measurement without = measure(p, prm);
+  CHECK(with.corners.size() == 6);
+  CHECK(std::abs(with.R - 0.13) <= 0.025);
+  CHECK(without.R - 0.13 > 0.03);
+  // and on the clean outline
+  const Measurement clean = measure(rounded_hexagon(100, 13, 0.0));
+  CHECK(std::abs(clean.R - 0.13) <= 0.015);
+}
+
 TEST_CASE("bad parameters are named") {
+  RoundnessParams w;
+  w.corner_wedge_flank = -1;
+  CHECK_THROWS_WITH_AS(w.check(), doctest::Contains("corner_wedge_flank"), InputError);
+  RoundnessParams f;
+  f.noise_merge_floor_px = 0;
+  CHECK_THROWS_WITH_AS(f.check(), doctest::Contains("noise_merge_floor_px"), InputError);
   RoundnessParams p;
   p.loess_span = -1;
   CHECK_THROWS_WITH_AS(p.check(), doctest::Contains("loess_span"), InputError);
