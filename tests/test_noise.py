@@ -84,7 +84,7 @@ def test_the_wedge_refit_removes_the_gentle_corner_bias(noisy_six_seeds):
     # the rounded hexagon's 60 degree corners, found on the noise-widened window, were fitted over
     # part of their flats: 0.9.1 read them +0.071 too round at 200 px (bias over 6 seeds)
     gs = noisy_six_seeds[200]
-    hexagon = [i for i, (g, R) in enumerate(gs) if EXACT[i // 6].name == "rounded 6-gon"]
+    hexagon = [i for i in range(len(gs)) if EXACT[i // 6].name == "rounded 6-gon"]
     assert len(hexagon) == 6
     bias_without = errors([gs[i] for i in hexagon], corner_wedge_flank=0)[0].mean()
     bias_with = errors([gs[i] for i in hexagon])[0].mean()
