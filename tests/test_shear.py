@@ -416,3 +416,69 @@ def test_simplified_specimen_options(tmp_path):
         assert "simplified" not in full.info
     finally:
         lib.close()
+
+
+def test_cli_status_reads_a_running_test_without_touching_it(tmp_path, capsys):
+    # a shear stopped half-way: --status gives the stage, the steps and the provisional peak,
+    # which must be the peak of the uninterrupted run's curve cut at the same sample; the
+    # checkpoint is left as it was and the test then resumes to the uninterrupted result
+    import hashlib
+    import signal
+
+    from clumpcore import cli
+    args = ["shear", "--preset", "GB", "--scale", "0.1", "--samples", "60", "--shear-fraction", "0.03"]
+    assert cli.main(args + ["--out", str(tmp_path / "ref")]) == 0
+    ref = json.loads((tmp_path / "ref" / "results.json").read_text())
+    curves = np.genfromtxt(tmp_path / "ref" / "curves.csv", delimiter=",", names=True)
+    orig = DirectShear._step
+
+    def step(self, k):
+        orig(self, k)
+        if self.stage == "shearing" and self.world.steps_done - self.info["shear_start_step"] >= \
+                0.5 * self.info["shear_steps_total"]:
+            signal.raise_signal(signal.SIGTERM)
+
+    DirectShear._step = step
+    try:
+        rc = cli.main(args + ["--out", str(tmp_path / "run")])
+    finally:
+        DirectShear._step = orig
+    assert rc == 3
+    capsys.readouterr()
+    ckpt = tmp_path / "run" / "checkpoints" / "shear.h5"
+    digest = hashlib.sha256(ckpt.read_bytes()).hexdigest()
+    assert cli.main(["shear", "--out", str(tmp_path / "run"), "--status"]) == 0
+    st = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert st["stage"] == "shearing" and st["N"] == ref["N"]
+    assert st["n_consolidated"] == ref["n_consolidated"] and st["height_mm"] == ref["height_mm"]
+    assert st["steps"] == {"rain": ref["steps"]["prepare"], "consolidate": ref["steps"]["consolidate"]}
+    sh = st["shear"]
+    assert sh["steps_total"] == ref["steps"]["shear"] and 0.5 * sh["steps_total"] <= sh["steps_done"] < sh["steps_total"]
+    assert sh["ux_target_mm"] == pytest.approx(0.03 * 10.0) and sh["steps_per_s"] > 0
+    assert sh["wall_s_left"] == pytest.approx((sh["steps_total"] - sh["steps_done"]) / sh["steps_per_s"], rel=0.01, abs=0.2)
+    n = st["provisional"]["samples"]
+    assert 3 <= n < len(curves)
+    # the samples so far are the uninterrupted run's first n (resumes are bit-identical)
+    assert sh["ux_mm"] >= curves["ux_mm"][n - 1]
+    pk = peak(curves["ux_mm"][:n], curves["uy_mm"][:n], curves["T_N"][:n], curves["P_N"][:n], window=0.01 * 10.0)
+    # (curves.csv keeps 9 significant digits: a relative 1e-8 in T/P, more in a small slope)
+    assert st["provisional"]["phi_p"] == pytest.approx(pk.phi_p, rel=1e-7)
+    assert st["provisional"]["psi_p"] == pytest.approx(pk.psi_p, rel=1e-5, abs=1e-6)
+    assert st["provisional"]["ux_peak_mm"] == pytest.approx(pk.ux, rel=1e-7)
+    assert os.path.exists(st["picture"])
+    assert hashlib.sha256(ckpt.read_bytes()).hexdigest() == digest
+    assert sorted(os.listdir(tmp_path / "run" / "checkpoints")) == ["consolidated.h5", "prepared.h5", "shear.h5"]
+    # resumed, it ends where the uninterrupted run ended; --status then reads the result
+    assert cli.main(["shear", "--out", str(tmp_path / "run"), "--resume"]) == 0
+    got = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert got["phi_p"] == ref["phi_p"] and got["psi_p"] == ref["psi_p"]
+    capsys.readouterr()
+    assert cli.main(["shear", "--out", str(tmp_path / "run"), "--status"]) == 0
+    st = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert st["stage"] == "sheared" and st["result"]["phi_p"] == ref["phi_p"] and "provisional" not in st
+    assert st["shear"]["steps_done"] == st["shear"]["steps_total"] and "wall_s_left" not in st["shear"]
+    # nothing to read: a named error
+    rc = cli.main(["shear", "--out", str(tmp_path / "none"), "--status"])
+    assert rc == 2 and "no checkpoint" in capsys.readouterr().err
+    rc = cli.main(["shear", "--out", str(tmp_path / "run"), "--status", "--resume"])
+    assert rc == 2 and "only reads" in capsys.readouterr().err

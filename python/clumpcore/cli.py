@@ -512,10 +512,35 @@ def _shear_from_grains(a, soil) -> int:
     return 0
 
 
+def _shear_status(a) -> int:
+    """--status: where the test in --out stands (its newest checkpoint, read only); while
+    shearing or sheared, the curves so far in --out/status_curves.png."""
+    from .shear import DirectShear
+
+    if a.resume:
+        raise ValueError("--status only reads the test: leave out --resume")
+    ds = DirectShear.resume(a.out, progress=False)
+    st = ds.status()
+    if ds.curves and ds.result is not None:
+        from .plots import plot_shear_curves
+
+        where = "provisional" if st["stage"] == "shearing" else "final"
+        path = os.path.join(a.out, "status_curves.png")
+        cfg = ds.cfg
+        plot_shear_curves(ds, path, label=f"{cfg.preset} {cfg.state}, scale {cfg.scale:g}: {where}, "
+                                          f"ux {st['shear']['ux_mm']:.2f} of {st['shear']['ux_target_mm']:.2f} mm",
+                          ux_max_mm=st["shear"]["ux_target_mm"])
+        st["picture"] = path
+    print(json.dumps(st, default=float))
+    return 0
+
+
 def cmd_shear(a) -> int:
     """A direct shear test of a preset soil (or its continuation with --resume)."""
     from .shear import ShearConfig, run_test
 
+    if a.status:
+        return _shear_status(a)
     check_output_dir(a.out, "--out")
     if a.resume:
         ds = run_test(None, out=a.out, resume=True, threads=a.threads)
@@ -871,6 +896,9 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--out", required=True)
     sh.add_argument("--resume", action="store_true", help="continue the test in --out from its newest checkpoint")
     sh.add_argument("--force", action="store_true", help="start again even if --out holds a test")
+    sh.add_argument("--status", action="store_true",
+                    help="where the test in --out stands, from its newest checkpoint, without running it "
+                         "(stage, steps, time, time left; provisional phi_p and psi_p while shearing)")
     sh.set_defaults(func=cmd_shear)
     st = sub.add_parser("study", help="the paper's parametric studies (roundness, sphericity, gradation)")
     st.add_argument("which", choices=["paper"], help="which study: the paper's Table 1 soils")

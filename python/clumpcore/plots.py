@@ -306,9 +306,10 @@ def plot_shear_box(world, box, path, title: str | None = None) -> None:
     plt.close(fig)
 
 
-def plot_shear_curves(test, path, label: str | None = None) -> None:
+def plot_shear_curves(test, path, label: str | None = None, ux_max_mm: float | None = None) -> None:
     """τ/σn and uy against ux with the peak marked (the paper's Fig. 13), for a finished
-    ``DirectShear`` (or anything with ``curves``, ``result`` and ``cfg``)."""
+    ``DirectShear`` (or anything with ``curves``, ``result`` and ``cfg``); ``ux_max_mm``: the
+    axis to this displacement (an unfinished test against its target)."""
     plt, fig = _figure((6.5, 6))
     c, r = test.curves, test.result
     a1 = fig.add_subplot(211)
@@ -335,6 +336,8 @@ def plot_shear_curves(test, path, label: str | None = None) -> None:
     a2.set_ylabel("uy, cap displacement (mm; + dilation)")
     a2.legend(fontsize=7, loc="upper left")
     a2.grid(alpha=0.3)
+    if ux_max_mm is not None:
+        a2.set_xlim(0, ux_max_mm)
     cfg = test.cfg
     a1.set_title(label or f"{cfg.preset} {cfg.state}, scale {cfg.scale:g}, σn = {cfg.sigma_kpa:g} kPa, "
                           f"I = {cfg.inertial:g}, n = {r.n_consolidated:.3f}, N = {r.N}", fontsize=9)

@@ -637,7 +637,9 @@ class DirectShear:
             err.body, err.step = b, self.world.steps_done
             raise err
 
-    def _finish(self) -> None:
+    def _finish(self, final: bool = True) -> None:
+        """curves and result from the recorded samples (``final``: False for a provisional look
+        at an unfinished shear: no band thickness, which needs the last interval's start)."""
         c, w, box = self.cfg, self.world, self.box
         h = w.history()
         ux = h["wall_moved"][:, box.bottom, 0] - self.info["ux0"]
@@ -673,7 +675,7 @@ class DirectShear:
             pk_split = None
         # shear band from the horizontal displacement profile over the last interval
         band = float("nan")
-        if getattr(self, "_band_pos", None) is not None:
+        if final and getattr(self, "_band_pos", None) is not None:
             band = self._band_thickness(self._band_pos, w.positions[:, :2], d50)
         sigma_mean = float(np.mean(sigma[len(sigma) // 2:]))
         I_reached = v / c.band_d50 * math.sqrt(c.density / sigma_mean)
@@ -700,6 +702,59 @@ class DirectShear:
                    "rain_end": self.info.get("rain_end"),
                    **{k: self.info.get(k) for k in ("guard_bodies_consolidated", "guard_max_consolidated",
                                                      "guard_bodies_shear_max", "guard_max_shear")}})
+
+    def status(self) -> dict:
+        """Where the test stands, read from its checkpoint without running it: the stage, the
+        steps and time of each stage so far, n and height once consolidated, and while shearing
+        how far it has come, an estimate of the time left at the rate it has run, and the
+        provisional φp, ψp and peak from the samples recorded so far (``still_rising``: the
+        smoothed ratio's maximum lies within half a smoothing window of the newest sample, so the
+        peak may be still ahead). Sets ``curves`` and ``result`` when there is a curve."""
+        info, w = self.info, self.world
+        st = {"stage": self.stage, "N": info.get("N"), "pebbles": info.get("pebbles"),
+              "steps_done": int(w.steps_done)}
+        st["steps"] = {k: int(info[f"taken_{k}"]) for k in ("rain", "consolidate") if f"taken_{k}" in info}
+        st["wall_s"] = {k: round(float(info[f"wall_s_{k}"]), 1) for k in ("prepare", "consolidate", "shear")
+                        if info.get(f"wall_s_{k}") is not None}
+        st["cpu_s"] = {k: round(float(info[f"cpu_s_{k}"]), 1) for k in ("prepare", "consolidate", "shear")
+                       if info.get(f"cpu_s_{k}") is not None}
+        if self.stage == "raining":
+            v = w.velocities
+            st["fastest_body_m_s"] = float(np.max(np.hypot(v[:, 0], v[:, 1]))) if len(v) else 0.0
+        if self.stage == "consolidating":
+            st["unbalanced_ratio"] = float(w.unbalanced_ratio())
+            st["cap_stress_kpa"] = [round(float(s) / 1e3, 3) for s in w.servo_stress()]
+        if info.get("n_consolidated") is not None:
+            st["n_consolidated"] = float(info["n_consolidated"])
+            st["height_mm"] = float(info["height_mm"])
+        if self.stage not in ("shearing", "sheared"):
+            return st
+        total, done = int(info["shear_steps_total"]), int(w.steps_done - info["shear_start_step"])
+        ux = float(w.wall_moved()[self.box.bottom, 0] - info["ux0"])
+        st["shear"] = {"steps_done": done, "steps_total": total, "ux_mm": ux * 1e3,
+                       "ux_target_mm": self.cfg.shear_fraction * self.box.length * 1e3}
+        rate = done / info["wall_s_shear"] if info.get("wall_s_shear") else None
+        if rate and done < total:
+            st["shear"]["steps_per_s"] = round(rate, 1)
+            st["shear"]["wall_s_left"] = round((total - done) / rate, 1)
+        if self.stage == "shearing":
+            try:
+                self._finish(final=False)
+            except ValueError as e:   # too few samples yet, or the cap not yet loaded
+                st["provisional"] = None
+                st["provisional_why"] = str(e)
+                return st
+        r = self.result
+        pk_i = int(np.argmin(np.abs(self.curves["ux_mm"] - r.ux_peak_mm)))
+        half = max(1, int(round(r.smoothing_window_mm / max(np.median(np.diff(self.curves["ux_mm"])), 1e-12))) // 2)
+        key = "provisional" if self.stage == "shearing" else "result"
+        st[key] = {"phi_p": r.phi_p, "psi_p": r.psi_p, "ux_peak_mm": r.ux_peak_mm,
+                   "phi_p_split_plane": r.extra.get("phi_p_split_plane"),
+                   "tau_over_sigma_peak": r.extra.get("tau_over_sigma_peak"),
+                   "tau_over_sigma_now": float(self.curves["T_N"][-1] / self.curves["P_N"][-1]),
+                   "samples": int(len(self.curves["ux_mm"])),
+                   "still_rising": bool(pk_i >= len(self.curves["ux_mm"]) - 1 - half)}
+        return st
 
     @staticmethod
     def _band_thickness(p0: np.ndarray, p1: np.ndarray, d50: float) -> float:
