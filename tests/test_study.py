@@ -239,3 +239,46 @@ def test_cli_reports_supply_and_extends(small_library, tmp_path, capsys):
     assert got["IIA_0.32"]["empty_mass"][0] == pytest.approx(rep["IIA_0.32"]["empty_mass"], abs=1e-4)
     with cc.ClumpLibrary.open(out) as b, cc.ClumpLibrary.open(small_library) as a:
         assert len(b) == len(a) + got["IIA_0.32"]["clumps_added"]
+
+
+def test_study_status_reads_done_running_and_planned_tests(tmp_path, capsys):
+    # seed 0 finished, seed 1 stopped half-way through its shear, seed 2 not started: --status
+    # names each, reads the finished results and the stopped test's checkpoint, and runs nothing
+    import signal
+
+    from clumpcore.cli import main
+    from clumpcore.shear import DirectShear, TestStopped
+    out = str(tmp_path / "study")
+    orig = DirectShear._step
+
+    def step(self, k):
+        orig(self, k)
+        if self.out.endswith("GB_seed1") and self.stage == "shearing" and \
+                self.world.steps_done - self.info["shear_start_step"] >= 0.5 * self.info["shear_steps_total"]:
+            signal.raise_signal(signal.SIGTERM)
+
+    DirectShear._step = step
+    try:
+        with pytest.raises(TestStopped):
+            study.run_study(out, scale=0.12, seeds=3, soils=["GB"], overrides=FAST, progress=False)
+    finally:
+        DirectShear._step = orig
+    before = sorted(os.listdir(os.path.join(out, "tests")))
+    assert main(["study", "paper", "--out", out, "--status"]) == 0
+    st = json.loads(capsys.readouterr().out)
+    assert st["plan"]["seeds"] == 3 and st["tests_total"] == 3
+    assert (st["done"], st["under_way"], st["not_started"], st["failed"]) == (1, 1, 1, 0)
+    done, running, planned = st["tests"]
+    with open(os.path.join(out, "tests", "GB_seed0", "results.json")) as f:
+        res = json.load(f)
+    assert done["state"] == "done" and done["phi_p"] == res["phi_p"] and done["n"] == res["n_consolidated"]
+    assert st["wall_s_done"] == pytest.approx(sum(res["wall_s"].values()), abs=0.1)
+    assert running["state"] == "under way" and running["stage"] == "shearing"
+    assert 0.5 * running["ux_target_mm"] <= running["ux_mm"] < running["ux_target_mm"]
+    direct = DirectShear.resume(os.path.join(out, "tests", "GB_seed1")).status()
+    assert running["provisional_phi_p"] == direct["provisional"]["phi_p"]
+    assert planned == {"soil": "GB", "seed": 2, "state": "not started"}
+    assert sorted(os.listdir(os.path.join(out, "tests"))) == before
+    assert not os.path.exists(os.path.join(out, "tests", "GB_seed1", "results.json"))
+    assert main(["study", "paper", "--out", str(tmp_path / "none"), "--status"]) == 2
+    assert "no study here" in capsys.readouterr().err

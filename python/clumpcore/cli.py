@@ -572,6 +572,13 @@ def cmd_study(a) -> int:
     """The paper's parametric studies (resumable)."""
     from .study import run_study
 
+    if a.status:
+        if a.resume or a.report_only:
+            raise ValueError("--status only reads the study: leave out --resume and --report-only")
+        from .study import study_status
+
+        print(json.dumps(study_status(a.out), default=float))
+        return 0
     over = {}
     for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm", "small_ar", "small_d50", "disc_rs"):
         if getattr(a, name, None) is not None:
@@ -908,6 +915,9 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--soils", nargs="+", choices=list(PRESETS), help="a subset of the soils")
     st.add_argument("--library", help="clump library (default: the cached default library, extended)")
     st.add_argument("--resume", action="store_true", help="continue the study in --out")
+    st.add_argument("--status", action="store_true",
+                    help="where the study in --out stands, running nothing: each test done, failed, "
+                         "under way (its stage, provisional phi_p) or not started")
     st.add_argument("--report-only", action="store_true",
                     help="with --resume: run nothing, write the summary, figures and report of the tests done")
     st.add_argument("--inertial", type=float)

@@ -20,7 +20,8 @@ import numpy as np
 from . import dem
 from ._io import atomic_output
 
-__all__ = ["PAPER_SOILS", "SOIL_TABLE", "STUDIES", "run_study", "summarize", "trends", "write_report"]
+__all__ = ["PAPER_SOILS", "SOIL_TABLE", "STUDIES", "run_study", "study_status", "summarize", "trends",
+           "write_report"]
 
 # Table 1 of the paper (D50 mm, Cu, Rm, Sm); D and lambda are in specimen.PRESETS
 SOIL_TABLE = {
@@ -189,6 +190,51 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
         if own:
             lib.close()
     return summary
+
+
+def study_status(out: str) -> dict:
+    """Where the study in ``out`` stands, read from its folder without running or rewriting
+    anything: each planned test (in the order the study runs them) done (φp, ψp, n, wall time),
+    failed (its error), under way (its stage from its newest checkpoint and, while shearing, how
+    far it has come and the provisional φp and ψp: ``DirectShear.status``) or not started."""
+    from .shear import DirectShear
+
+    plan_path = os.path.join(out, "plan.json")
+    if not os.path.exists(plan_path):
+        raise ValueError(f"{out}: no study here (no plan.json)")
+    with open(plan_path) as f:
+        plan = json.load(f)
+    tests = []
+    for seed in range(int(plan["seeds"])):
+        for soil in plan["soils"]:
+            d = _test_dir(out, soil, seed)
+            row = {"soil": soil, "seed": seed}
+            if os.path.exists(os.path.join(d, "results.json")):
+                with open(os.path.join(d, "results.json")) as f:
+                    res = json.load(f)
+                row.update(state="done", phi_p=res["phi_p"], psi_p=res["psi_p"], n=res["n_consolidated"],
+                           N=res["N"], wall_s=round(sum(res["wall_s"].values()), 1), version=res.get("version"))
+            elif os.path.exists(os.path.join(d, "error.json")):
+                with open(os.path.join(d, "error.json")) as f:
+                    row.update(state="failed", error=json.load(f).get("error"))
+            elif os.path.isdir(os.path.join(d, "checkpoints")) and os.listdir(os.path.join(d, "checkpoints")):
+                st = DirectShear.resume(d, progress=False).status()
+                row.update(state="under way", stage=st["stage"], steps_done=st["steps_done"],
+                           wall_s=round(sum(st["wall_s"].values()), 1))
+                if "shear" in st:
+                    row.update(ux_mm=st["shear"]["ux_mm"], ux_target_mm=st["shear"]["ux_target_mm"],
+                               wall_s_left=st["shear"].get("wall_s_left"))
+                if st.get("provisional"):
+                    row.update(provisional_phi_p=st["provisional"]["phi_p"],
+                               provisional_psi_p=st["provisional"]["psi_p"],
+                               still_rising=st["provisional"]["still_rising"])
+            else:
+                row["state"] = "not started"
+            tests.append(row)
+    count = {k: sum(t["state"] == k for t in tests) for k in ("done", "failed", "under way", "not started")}
+    return {"out": out, "plan": {k: plan.get(k) for k in _PLAN_KEYS}, "version": plan.get("version"),
+            "tests": tests, "tests_total": len(tests), **{k.replace(" ", "_"): v for k, v in count.items()},
+            "wall_s_done": round(sum(t["wall_s"] for t in tests if t["state"] == "done"), 1)}
 
 
 def _say(progress, msg: str) -> None:
