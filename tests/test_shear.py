@@ -351,7 +351,7 @@ def test_cli_shear_runs_and_resumes(tmp_path, capsys):
 
 
 def test_cli_stop_by_sigterm_and_resume_on_other_threads(tmp_path, capsys):
-    import signal
+    from conftest import sigterm_when
 
     from clumpcore import cli
     args = ["shear", "--preset", "GB", "--scale", "0.1", "--samples", "50", "--shear-fraction", "0.03",
@@ -359,19 +359,13 @@ def test_cli_stop_by_sigterm_and_resume_on_other_threads(tmp_path, capsys):
     assert cli.main(args + ["--out", str(tmp_path / "ref")]) == 0
     ref = json.loads((tmp_path / "ref" / "results.json").read_text())
     calls = {"n": 0}
-    orig = DirectShear._step
 
-    def step(self, k):
-        orig(self, k)
+    def fifth(test):                 # the fifth chunk: inside the rain
         calls["n"] += 1
-        if calls["n"] == 5:          # inside the rain
-            signal.raise_signal(signal.SIGTERM)
+        return calls["n"] == 5
 
-    DirectShear._step = step
-    try:
+    with sigterm_when(fifth):
         rc = cli.main(args + ["--out", str(tmp_path / "run")])
-    finally:
-        DirectShear._step = orig
     err = capsys.readouterr().err
     assert rc == 3 and "stopped by SIGTERM" in err and "--resume" in err
     assert sorted(os.listdir(tmp_path / "run" / "checkpoints")) == ["rain.h5"]
@@ -423,26 +417,16 @@ def test_cli_status_reads_a_running_test_without_touching_it(tmp_path, capsys):
     # which must be the peak of the uninterrupted run's curve cut at the same sample; the
     # checkpoint is left as it was and the test then resumes to the uninterrupted result
     import hashlib
-    import signal
+
+    from conftest import half_sheared, sigterm_when
 
     from clumpcore import cli
     args = ["shear", "--preset", "GB", "--scale", "0.1", "--samples", "60", "--shear-fraction", "0.03"]
     assert cli.main(args + ["--out", str(tmp_path / "ref")]) == 0
     ref = json.loads((tmp_path / "ref" / "results.json").read_text())
     curves = np.genfromtxt(tmp_path / "ref" / "curves.csv", delimiter=",", names=True)
-    orig = DirectShear._step
-
-    def step(self, k):
-        orig(self, k)
-        if self.stage == "shearing" and self.world.steps_done - self.info["shear_start_step"] >= \
-                0.5 * self.info["shear_steps_total"]:
-            signal.raise_signal(signal.SIGTERM)
-
-    DirectShear._step = step
-    try:
+    with sigterm_when(half_sheared):
         rc = cli.main(args + ["--out", str(tmp_path / "run")])
-    finally:
-        DirectShear._step = orig
     assert rc == 3
     capsys.readouterr()
     ckpt = tmp_path / "run" / "checkpoints" / "shear.h5"

@@ -244,25 +244,13 @@ def test_cli_reports_supply_and_extends(small_library, tmp_path, capsys):
 def test_study_status_reads_done_running_and_planned_tests(tmp_path, capsys):
     # seed 0 finished, seed 1 stopped half-way through its shear, seed 2 not started: --status
     # names each, reads the finished results and the stopped test's checkpoint, and runs nothing
-    import signal
+    from conftest import half_sheared, sigterm_when
 
     from clumpcore.cli import main
     from clumpcore.shear import DirectShear, TestStopped
     out = str(tmp_path / "study")
-    orig = DirectShear._step
-
-    def step(self, k):
-        orig(self, k)
-        if self.out.endswith("GB_seed1") and self.stage == "shearing" and \
-                self.world.steps_done - self.info["shear_start_step"] >= 0.5 * self.info["shear_steps_total"]:
-            signal.raise_signal(signal.SIGTERM)
-
-    DirectShear._step = step
-    try:
-        with pytest.raises(TestStopped):
-            study.run_study(out, scale=0.12, seeds=3, soils=["GB"], overrides=FAST, progress=False)
-    finally:
-        DirectShear._step = orig
+    with sigterm_when(lambda t: t.out.endswith("GB_seed1") and half_sheared(t)), pytest.raises(TestStopped):
+        study.run_study(out, scale=0.12, seeds=3, soils=["GB"], overrides=FAST, progress=False)
     before = sorted(os.listdir(os.path.join(out, "tests")))
     assert main(["study", "paper", "--out", out, "--status"]) == 0
     st = json.loads(capsys.readouterr().out)
