@@ -21,6 +21,19 @@ namespace {
 
 inline double crs(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
+// Gathers through the pair lists (the second pebble of a pair, a body's pair outputs) miss the
+// cache on large scenes; a read hint this many pairs ahead hides most of that (bench_step.py).
+// A hint changes no value.
+constexpr int kAhead = 16;
+template <class T>
+inline void prefetch(const T* p) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p, 0, 1);
+#else
+  (void)p;
+#endif
+}
+
 // merge contact history from an old sorted key list into a new one
 void carry_history(const std::vector<int32_t>& oa, const std::vector<int32_t>& ob,
                    const std::vector<double>& old, const std::vector<int32_t>& na,
@@ -546,6 +559,11 @@ void World::contact_forces(double h) {
 #pragma omp parallel for schedule(static) num_threads(nthreads()) reduction(min : bad_pp) \
     if (par_)
   for (int k = 0; k < npp; ++k) {
+    if (k + kAhead < npp) {
+      // the second pebble of a pair is a gather (the first runs in order): ask for it early
+      const int qa = pp_b_[k + kAhead];
+      prefetch(W + 2 * qa), prefetch(&rad_[qa]), prefetch(&owner_[qa]);
+    }
     const int p = pp_a_[k], q = pp_b_[k];
     double* out = &pp_out_[4 * k];
     const double dx = W[2 * q] - W[2 * p], dy = W[2 * q + 1] - W[2 * p + 1];
@@ -660,6 +678,7 @@ void World::body_forces() {
   for (int b = 0; b < n; ++b) {
     double fx = mass_[b] * g.x(), fy = mass_[b] * g.y(), tz = 0;
     for (int e = inc_first_[b]; e < inc_first_[b + 1]; ++e) {
+      if (e + kAhead < inc_first_[n]) prefetch(&pp_out_[4 * (inc_[e + kAhead] >> 1)]);
       const int code = inc_[e], k = code >> 1;
       const double* o = &pp_out_[4 * k];
       if (code & 1) fx += o[0], fy += o[1], tz += o[3];
