@@ -21,14 +21,19 @@ Sections:
            uniform 2,500-clump scene of bench_dem.py on 1 and 2 threads.
 Every test runs in --work/<name> (default bench/.cache/shear) from its checkpoints: rerunning the
 command continues unfinished tests and reuses finished ones (delete the folder to start again).
+A test with no checkpoint there starts from its committed snapshot, if bench/shear/resume holds
+one (``<name>.<stage>.h5.gz``, a gzipped checkpoint of a long run): a run of hours survives a
+change of machine.
 The library is --library (default: the cached default library, built once).
 """
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import logging
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -44,6 +49,38 @@ from regress import _steps_rate  # noqa: E402
 from _common import emit  # noqa: E402
 
 WORK = Path(__file__).resolve().parent / ".cache" / "shear"
+SNAPSHOTS = Path(__file__).resolve().parent / "shear" / "resume"
+_STAGES = ("sheared", "shear", "consolidated", "consolidate", "prepared", "rain")
+
+
+def restore_snapshot(name: str, out: Path, snapshots: Path = SNAPSHOTS) -> bool:
+    """Unpack ``snapshots/<name>.<stage>.h5.gz`` into ``out/checkpoints/<stage>.h5`` when ``out``
+    has neither results nor a checkpoint; True when it did. The file is written under a temporary
+    name and renamed, so a run stopped while unpacking leaves nothing half written."""
+    ck = out / "checkpoints"
+    if (out / "results.json").exists() or (ck.is_dir() and any(ck.glob("*.h5"))):
+        return False
+    snaps = sorted(snapshots.glob(f"{name}.*.h5.gz")) if snapshots.is_dir() else []
+    if not snaps:
+        return False
+    if len(snaps) > 1:
+        raise SystemExit(f"bench_shear: {name}: more than one snapshot in {snapshots}: "
+                         + ", ".join(p.name for p in snaps))
+    stage = snaps[0].name[len(name) + 1:-len(".h5.gz")]
+    if stage not in _STAGES:
+        raise SystemExit(f"bench_shear: {snaps[0]}: stage {stage!r} is not one of {', '.join(_STAGES)}")
+    ck.mkdir(parents=True, exist_ok=True)
+    tmp = ck / f".{stage}.h5.part"
+    try:
+        with gzip.open(snaps[0], "rb") as src, open(tmp, "wb") as dst:
+            shutil.copyfileobj(src, dst, 1 << 20)
+    except (OSError, EOFError) as e:
+        tmp.unlink(missing_ok=True)
+        raise SystemExit(f"bench_shear: {snaps[0]}: cannot unpack the snapshot ({e})") from None
+    os.replace(tmp, ck / f"{stage}.h5")
+    print(f"bench_shear: {name}: no checkpoint in {out}; starting from the snapshot {snaps[0]}",
+          file=sys.stderr, flush=True)
+    return True
 
 
 THREADS = [None]   # --threads: every test (and every resume) on that many threads
@@ -58,6 +95,7 @@ def one(name: str, cfg: ShearConfig, work: Path, library, progress: bool) -> dic
             r = json.load(f)
     else:
         t0 = time.perf_counter()
+        restore_snapshot(name, out)
         if (out / "checkpoints").exists():
             run_test(None, out=str(out), resume=True, progress=progress, threads=THREADS[0])
         else:
