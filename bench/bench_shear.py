@@ -43,6 +43,7 @@ import numpy as np
 import clumpcore as cc
 from clumpcore import dem
 from clumpcore.shear import DirectShear, ShearConfig, TestStopped, run_test
+from clumpcore.shear.protocol import _CHECKPOINTS  # the checkpoint stages, newest first
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from regress import _steps_rate  # noqa: E402
@@ -50,7 +51,6 @@ from _common import emit  # noqa: E402
 
 WORK = Path(__file__).resolve().parent / ".cache" / "shear"
 SNAPSHOTS = Path(__file__).resolve().parent / "shear" / "resume"
-_STAGES = ("sheared", "shear", "consolidated", "consolidate", "prepared", "rain")
 
 
 def restore_snapshot(name: str, out: Path, snapshots: Path = SNAPSHOTS) -> bool:
@@ -67,8 +67,8 @@ def restore_snapshot(name: str, out: Path, snapshots: Path = SNAPSHOTS) -> bool:
         raise SystemExit(f"bench_shear: {name}: more than one snapshot in {snapshots}: "
                          + ", ".join(p.name for p in snaps))
     stage = snaps[0].name[len(name) + 1:-len(".h5.gz")]
-    if stage not in _STAGES:
-        raise SystemExit(f"bench_shear: {snaps[0]}: stage {stage!r} is not one of {', '.join(_STAGES)}")
+    if stage not in _CHECKPOINTS:
+        raise SystemExit(f"bench_shear: {snaps[0]}: stage {stage!r} is not one of {', '.join(_CHECKPOINTS)}")
     ck.mkdir(parents=True, exist_ok=True)
     tmp = ck / f".{stage}.h5.part"
     try:

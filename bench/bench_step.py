@@ -26,20 +26,17 @@ from _common import emit  # noqa: E402
 
 RUN = r"""
 import json, sys, time
+path, steps, threads, here = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+sys.path.append(here)                      # bench/ for regress._steps_rate (it holds no package)
+import clumpcore
 from clumpcore import dem
-path, steps, threads = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+from regress import _steps_rate
 t0 = time.perf_counter()
 w, attrs, arrays = dem.load_checkpoint(path)
-p = w.params
-p.threads = threads
-w.params = p
 load = time.perf_counter() - t0
-w.step(1)                                  # lists, forces and guard as the resumed run has them
-t0 = time.perf_counter()
-w.step(steps)
-wall = time.perf_counter() - t0
-import clumpcore
-print(json.dumps({"load_s": load, "wall_s": wall, "steps_per_s": steps / wall, "hash": w.state_hash(),
+# one warm-up step: lists, forces and guard as the resumed run has them
+rate = _steps_rate(w, steps, threads, warmup=1) / w.n_pebbles
+print(json.dumps({"load_s": load, "wall_s": steps / rate, "steps_per_s": rate, "hash": w.state_hash(),
                   "bodies": w.n_bodies, "pebbles": w.n_pebbles, "package": clumpcore.__file__}))
 """
 
@@ -48,7 +45,8 @@ def run(pkg_dir: str | None, args) -> dict:
     env = dict(os.environ)
     if pkg_dir:
         env["PYTHONPATH"] = os.pathsep.join([pkg_dir] + [v for v in [env.get("PYTHONPATH")] if v])
-    r = subprocess.run([sys.executable, "-c", RUN, args.checkpoint, str(args.steps), str(args.threads)],
+    r = subprocess.run([sys.executable, "-c", RUN, args.checkpoint, str(args.steps), str(args.threads),
+                        str(Path(__file__).resolve().parent)],
                        env=env, capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f"bench_step: run with {pkg_dir or 'this build'} failed:\n{r.stderr[-2000:]}")

@@ -1,4 +1,4 @@
-"""bench/bench_step.py: the state it reports is the engine's, on any thread count and build copy."""
+"""bench/bench_step.py: the state it reports is the one the same steps reach in this process."""
 import json
 import subprocess
 import sys
