@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(clumpcore LANGUAGES CXX VERSION 0.9.4)
+project(clumpcore LANGUAGES CXX VERSION 0.9.5)
 option(CLUMPCORE_BUILD_PYTHON "build the pybind11 module clumpcore._core" ON)
 option(CLUMPCORE_BUILD_TESTS "build the native unit tests (ctest)" OFF)
 set(CLUMPCORE_SANITIZE "" CACHE STRING "sanitizers for the core and the native tests, e.g. address,undefined")

@@ -270,3 +270,32 @@ def test_study_status_reads_done_running_and_planned_tests(tmp_path, capsys):
     assert not os.path.exists(os.path.join(out, "tests", "GB_seed1", "results.json"))
     assert main(["study", "paper", "--out", str(tmp_path / "none"), "--status"]) == 2
     assert "no study here" in capsys.readouterr().err
+
+
+def test_study_runs_only_the_soils_asked_for_and_keeps_the_plan(small_library, tmp_path):
+    # `only` starts or continues the named soils' tests; the plan, summary and report keep every soil
+    import warnings
+
+    out = str(tmp_path / "only")
+    kw = dict(scale=0.12, seeds=1, soils=["GB", "IIA"], library=small_library, overrides=FAST, progress=False,
+              figures=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                  # the small library is sparse for IIA
+        s = study.run_study(out, only=["GB"], **kw)
+        assert [(r["soil"], r["status"]) for r in s["rows"]] == [("GB", "done"), ("IIA", "not run")]
+        assert s["tests_done"] == 1 and s["tests_not_run"] == 1
+        assert not os.path.exists(os.path.join(out, "tests", "IIA_seed0"))
+        with open(os.path.join(out, "plan.json")) as f:
+            assert json.load(f)["soils"] == ["GB", "IIA"]
+        assert "| IIA |" in _read(os.path.join(out, "report.md"))
+        # a resumed study takes `only` too and leaves the finished test alone
+        stamp = os.path.getmtime(os.path.join(out, "tests", "GB_seed0", "results.json"))
+        again = study.run_study(out, only=["GB"], resume=True, **kw)
+        assert again["tests_done"] == 1
+        assert os.path.getmtime(os.path.join(out, "tests", "GB_seed0", "results.json")) == stamp
+        with pytest.raises(ValueError, match="only: LB given"):
+            study.run_study(out, only=["LB"], resume=True, **kw)
+        with pytest.raises(ValueError, match="only: no soil given"):
+            study.run_study(out, only=[], resume=True, **kw)
+    from clumpcore.cli import main
+    assert main(["study", "paper", "--out", out, "--status", "--only", "GB"]) == 2

@@ -17,7 +17,7 @@ from . import synthetic
 from . import dem
 from . import shear
 
-__version__ = "0.9.4"
+__version__ = "0.9.5"
 
 __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask", "grains_from_labels", "mask_of_outline", "rotated_masks",

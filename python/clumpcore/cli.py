@@ -573,8 +573,8 @@ def cmd_study(a) -> int:
     from .study import run_study
 
     if a.status:
-        if a.resume or a.report_only:
-            raise ValueError("--status only reads the study: leave out --resume and --report-only")
+        if a.resume or a.report_only or a.only:
+            raise ValueError("--status only reads the study: leave out --resume, --report-only and --only")
         from .study import study_status
 
         print(json.dumps(study_status(a.out), default=float))
@@ -587,7 +587,7 @@ def cmd_study(a) -> int:
     if a.report_only and not a.resume:
         raise ValueError("--report-only works on an existing study: add --resume")
     s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
-                  overrides=over, run_tests=not a.report_only)
+                  overrides=over, run_tests=not a.report_only, only=a.only)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
                       "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
                                     for q in ("n", "phi_p", "psi_p")} for k, v in s["soils"].items()}}))
@@ -913,6 +913,9 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--scale", type=float, default=0.3, help="box scale (1: the paper's 100 x 48 mm)")
     st.add_argument("--seeds", type=int, default=3)
     st.add_argument("--soils", nargs="+", choices=list(PRESETS), help="a subset of the soils")
+    st.add_argument("--only", nargs="+", choices=list(PRESETS),
+                    help="run (or continue) only these soils' tests this time; the plan, summary and "
+                         "report still cover every soil of the study")
     st.add_argument("--library", help="clump library (default: the cached default library, extended)")
     st.add_argument("--resume", action="store_true", help="continue the study in --out")
     st.add_argument("--status", action="store_true",

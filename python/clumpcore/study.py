@@ -89,7 +89,7 @@ def _drawn_stats(spec) -> dict:
 
 def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=None,
               resume: bool = False, progress: bool | None = None, overrides: dict | None = None,
-              figures: bool = True, run_tests: bool = True) -> dict:
+              figures: bool = True, run_tests: bool = True, only=None) -> dict:
     """Run the paper's soils (dense: friction 0 to consolidate, 0.5 to shear; 100 kPa), every
     soil for seed 0 first, then seed 1, ..., so a partial study already covers every soil.
 
@@ -98,7 +98,9 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
     every test. ``resume``: continue a study in ``out`` (finished tests are read back, started
     ones continue from their checkpoints); without it, a folder that already holds a study is
     refused. ``run_tests=False`` (with ``resume``) runs nothing: the summary, figures and report
-    of the tests finished so far, the others listed as not run. A test that fails (a named SimulationError or ValueError) is recorded with its
+    of the tests finished so far, the others listed as not run. ``only``: soils of the plan whose
+    tests this run may start or continue (the cheap ones first, say); the plan, summary, figures
+    and report still cover every soil, the others' unfinished tests listed as not run. A test that fails (a named SimulationError or ValueError) is recorded with its
     reason and the study goes on; a resumed study retries it. Returns the summary."""
     from .library import ClumpLibrary
     from .shear import ShearConfig
@@ -116,6 +118,11 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
     if bad:
         raise ValueError(f"not a per-study test setting: {', '.join(sorted(bad))}")
     plan = {"scale": float(scale), "seeds": int(seeds), "soils": soils, "overrides": overrides}
+    if only is not None:
+        only = list(only)
+        if not only or set(only) - set(soils):
+            raise ValueError(f"only: {', '.join(sorted(set(only) - set(soils))) or 'no soil'} given; "
+                             f"choose among the study's soils ({', '.join(soils)})")
     ShearConfig(scale=scale, **overrides)            # every setting checked before anything runs
     os.makedirs(out, exist_ok=True)
     plan_path = os.path.join(out, "plan.json")
@@ -153,7 +160,7 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
                 with open(res_path) as f:
                     rows.append(_row(soil, seed, json.load(f), drawn))
                 continue
-            if not run_tests:
+            if not run_tests or (only is not None and soil not in only):
                 rows.append({"soil": soil, "seed": seed, "status": "not run", **SOIL_TABLE.get(soil, {}), **drawn})
                 continue
             _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scale})")
