@@ -272,7 +272,7 @@ def test_study_status_reads_done_running_and_planned_tests(tmp_path, capsys):
     assert "no study here" in capsys.readouterr().err
 
 
-def test_study_runs_only_the_soils_asked_for_and_keeps_the_plan(small_library, tmp_path):
+def test_study_runs_only_the_soils_asked_for_and_keeps_the_plan(small_library, tmp_path, capsys):
     # `only` starts or continues the named soils' tests; the plan, summary and report keep every soil
     import warnings
 
@@ -299,3 +299,4 @@ def test_study_runs_only_the_soils_asked_for_and_keeps_the_plan(small_library, t
             study.run_study(out, only=[], resume=True, **kw)
     from clumpcore.cli import main
     assert main(["study", "paper", "--out", out, "--status", "--only", "GB"]) == 2
+    assert "--only" in capsys.readouterr().err

@@ -150,6 +150,7 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
         supply_rep = _supply(lib, soils) if lib is not None else {}
         _write_json(os.path.join(out, "supply.json"), supply_rep)
         jobs = [(soil, seed) for seed in range(int(seeds)) for soil in soils]
+        to_run = set(soils if only is None else only) if run_tests else set()
         for i, (soil, seed) in enumerate(jobs):
             d = _test_dir(out, soil, seed)
             cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=seed, **overrides)
@@ -160,7 +161,7 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
                 with open(res_path) as f:
                     rows.append(_row(soil, seed, json.load(f), drawn))
                 continue
-            if not run_tests or (only is not None and soil not in only):
+            if soil not in to_run:
                 rows.append({"soil": soil, "seed": seed, "status": "not run", **SOIL_TABLE.get(soil, {}), **drawn})
                 continue
             _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scale})")
