@@ -1,4 +1,4 @@
-"""The direct shear test in LAMMPS (clumpcore.shear.lammps) against clumpcore: speed and φp.
+"""The direct shear test in LAMMPS (clumpcore.export.lammps_shear) against clumpcore: speed and φp.
 
     .venv/bin/python bench/bench_lammps_shear.py --speed [--scale 0.2] [--steps 50000]
     .venv/bin/python bench/bench_lammps_shear.py --full [--scale 0.2] [--ranks 1]
@@ -35,7 +35,7 @@ import numpy as np
 import clumpcore as cc
 from clumpcore.shear import ShearConfig, run_test
 from clumpcore.shear.analysis import peak
-from clumpcore.shear.lammps import read_shear_out, to_lammps_shear
+from clumpcore.export.lammps_shear import read_shear_out, to_lammps_shear
 from clumpcore.shear.protocol import DirectShear
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -184,7 +184,8 @@ def full(scale: float, ranks: int) -> dict:
 
 
 def stages(scale: float, ranks: int) -> dict:
-    from clumpcore.shear.run import make_shear_specimen, open_default_library
+    from clumpcore.library import open_default_library
+    from clumpcore.shear import make_shear_specimen
 
     cfg = ShearConfig(scale=scale)
     with open_default_library(progress=False) as lib:

@@ -193,9 +193,9 @@ def combine(a, analysis: dict) -> list:
 
 
 def figure(rows: list, analysis: dict, path: Path) -> None:
-    from clumpcore.plots import _figure
+    from clumpcore.plots import figure as new_figure, save
 
-    plt, fig = _figure((6.5, 4.5))
+    fig = new_figure((6.5, 4.5))
     ax = fig.add_subplot(111)
     noise = analysis.get("noise_floor_phi_p", float("nan"))
     colors = {}
@@ -224,8 +224,7 @@ def figure(rows: list, analysis: dict, path: Path) -> None:
     ax.legend(seen.values(), seen.keys(), fontsize=7, loc="upper right")
     ax.set_title(f"speed-accuracy map ({cc.__version__}); dotted: reference runs", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path, dpi=130)
 
 
 def _bold(v: float, on) -> str:

@@ -52,7 +52,7 @@ print(json.dumps({"version": clumpcore.__version__, "s": dt, "rebuilds": w.rebui
 
 def make_state(scale: float, before: int, path: Path) -> None:
     from clumpcore.shear import DirectShear, ShearConfig, make_shear_specimen
-    from clumpcore.shear.run import open_default_library
+    from clumpcore.library import open_default_library
 
     cfg = ShearConfig(scale=scale)      # seed 0: bench_shear.py's scales run rains the same way
     with open_default_library(False) as lib:

@@ -43,7 +43,7 @@ import numpy as np
 import clumpcore as cc
 from clumpcore import dem
 from clumpcore.shear import DirectShear, ShearConfig, TestStopped, run_test
-from clumpcore.shear.protocol import _CHECKPOINTS  # the checkpoint stages, newest first
+from clumpcore.shear.persistence import CHECKPOINTS  # the checkpoint stages, newest first
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from regress import _steps_rate  # noqa: E402
@@ -67,8 +67,8 @@ def restore_snapshot(name: str, out: Path, snapshots: Path = SNAPSHOTS) -> bool:
         raise SystemExit(f"bench_shear: {name}: more than one snapshot in {snapshots}: "
                          + ", ".join(p.name for p in snaps))
     stage = snaps[0].name[len(name) + 1:-len(".h5.gz")]
-    if stage not in _CHECKPOINTS:
-        raise SystemExit(f"bench_shear: {snaps[0]}: stage {stage!r} is not one of {', '.join(_CHECKPOINTS)}")
+    if stage not in CHECKPOINTS:
+        raise SystemExit(f"bench_shear: {snaps[0]}: stage {stage!r} is not one of {', '.join(CHECKPOINTS)}")
     ck.mkdir(parents=True, exist_ok=True)
     tmp = ck / f".{stage}.h5.part"
     try:
@@ -154,7 +154,7 @@ def critical_section(scale: float, library) -> list:
     """What sets the time step of a real specimen: the single-contact critical steps of the
     placed IB specimen (before raining) by mode, for several mass floors."""
     from clumpcore.shear import make_shear_specimen
-    from clumpcore.shear.run import open_default_library
+    from clumpcore.library import open_default_library
 
     lib = cc.ClumpLibrary.open(library) if library else open_default_library()
     rows = []

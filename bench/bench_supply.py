@@ -12,7 +12,7 @@ import time
 
 import clumpcore as cc
 from clumpcore.sampling import supply
-from clumpcore.shear.run import extend_for_presets
+from clumpcore.library import extend_for_presets
 from clumpcore.specimen import PRESETS, preset
 
 

@@ -4,7 +4,10 @@ add_library(clumpcore_core STATIC
   src/contour.cpp
   src/medial_axis.cpp
   src/mic.cpp
-  src/shape.cpp
+  src/outline_fit.cpp
+  src/corners_chord.cpp
+  src/corners_curvature.cpp
+  src/roundness.cpp
   src/clump.cpp
   src/synthetic.cpp
   src/dem/contact.cpp

@@ -207,7 +207,7 @@ def test_extremes_give_valid_clumps(name, outline):
 
 
 def test_bad_targets_are_named():
-    with pytest.raises(ValueError, match="target_ar"):
+    with pytest.raises(ValueError, match=r"ar \(target clump area.*\(0, 1\]"):
         cc.make_clump(sy.disc().outline(200) * 50, ar=1.5)
 
 

@@ -259,10 +259,10 @@ def test_a_second_build_of_the_same_path_is_refused(tmp_path, capsys):
     from concurrent.futures import ThreadPoolExecutor
 
     from clumpcore.cli import main
-    from clumpcore.library import _BuildLock
+    from clumpcore.library import BuildLock
 
     out = str(tmp_path / "lib.h5")
-    held = _BuildLock(out)                       # a build in progress (this process)
+    held = BuildLock(out)                       # a build in progress (this process)
     try:
         with ThreadPoolExecutor(1) as ex:
             with pytest.raises(RuntimeError, match=f"another build of {out} is running \\(pid {os.getpid()}"):
@@ -292,8 +292,8 @@ def test_pool_workers_die_with_their_parent(tmp_path):
     import signal
     import time
 
-    code = ("import os, time\nfrom clumpcore.library import _process_pool\n"
-            "ex = _process_pool(2)\n"
+    code = ("import os, time\nfrom clumpcore.library import process_pool\n"
+            "ex = process_pool(2)\n"
             "pids = {ex.submit(os.getpid).result() for _ in range(20)}\n"
             "ex.submit(time.sleep, 60)\n"
             "print(' '.join(map(str, sorted(pids))), flush=True)\n"

@@ -1,4 +1,4 @@
-"""The direct shear test exported to LAMMPS (clumpcore.shear.lammps): the geometry and masses of
+"""The direct shear test exported to LAMMPS (clumpcore.export.lammps_shear): the geometry and masses of
 the written files checked against the World, and a tiny box run through every stage in Debian's
 LAMMPS on 1 and 2 MPI ranks (skipped where it is not installed)."""
 import os
@@ -12,7 +12,7 @@ import pytest
 from clumpcore.library import ClumpLibrary
 from clumpcore.shear import ShearConfig
 from clumpcore.shear.analysis import peak
-from clumpcore.shear.lammps import read_shear_out, to_lammps_shear
+from clumpcore.export.lammps_shear import read_shear_out, to_lammps_shear
 from clumpcore.shear.protocol import DirectShear
 from clumpcore.shear.run import make_shear_specimen
 

@@ -9,7 +9,7 @@ import pytest
 
 import clumpcore as cc
 from clumpcore import _core, synthetic as sy
-from clumpcore.library import FORMAT_VERSION, QUANTUM, ClumpLibrary, _items_from
+from clumpcore.library import FORMAT_VERSION, QUANTUM, ClumpLibrary, items_from
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def test_round_trip_equals_direct_clumps(small_lib):
     import json
 
     gen = json.loads(small_lib.attrs["parameters"])
-    items, _ = _items_from([], 60, 7, 2000, gen["diameter_px"])
+    items, _ = items_from([], 60, 7, 2000, gen["diameter_px"])
     by_seed = {it[1]["seed"]: sy.GrainSpec(**it[1]) for it in items}
     keys = small_lib.keys()
     assert len(set(keys)) == len(keys) == len(small_lib)

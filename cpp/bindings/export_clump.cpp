@@ -8,7 +8,7 @@ namespace clumpcore::py {
 void export_clump(pyb::module_& m) {
   pyb::class_<ClumpParams>(m, "ClumpParams")
       .def(pyb::init<>())
-      .def_readwrite("target_ar", &ClumpParams::target_ar)
+      .def_readwrite("ar", &ClumpParams::ar)
       .def_readwrite("max_dev", &ClumpParams::max_dev)
       .def_readwrite("max_circles", &ClumpParams::max_circles)
       .def_readwrite("grid", &ClumpParams::grid)

@@ -174,7 +174,7 @@ void ClumpParams::check() const {
     s << "clump parameter " << name << " = " << v << " is invalid: " << why;
     throw InputError(s.str());
   };
-  if (!(target_ar > 0 && target_ar <= 1)) bad("target_ar", target_ar, "must be in (0, 1]");
+  if (!(ar > 0 && ar <= 1)) bad("ar", ar, "must be in (0, 1]");
   if (!(max_dev >= 0) || !std::isfinite(max_dev)) bad("max_dev", max_dev, "must be >= 0");
   if (max_circles < 1) bad("max_circles", max_circles, "must be >= 1");
   if (!(grid > 1e-4 && grid <= 0.1)) bad("grid", grid, "must be in (1e-4, 0.1]");
@@ -485,11 +485,11 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
     // and real grains at AR 0.9-0.995); the exact union area is only worth computing near the
     // target
     const double ar_est = cov.covered() * h * h / out.grain_area;
-    if (ar_est < cp.target_ar - 0.0075 && cp.max_dev <= 0) return false;
+    if (ar_est < cp.ar - 0.0075 && cp.max_dev <= 0) return false;
     while (added < sel.size()) uarea.add(sel[added++]);
     out.clump_area = uarea.area();
     out.ar = out.clump_area / out.grain_area;
-    if (out.ar >= cp.target_ar) return true;
+    if (out.ar >= cp.ar) return true;
     if (cp.max_dev > 0) {
       deviation(g, gdist, sel, out.hausdorff, out.mean_dev);
       if (out.hausdorff <= cp.max_dev) return true;
@@ -524,7 +524,7 @@ Clump make_clump(const Polygon& outline, const ClumpParams& cp, const RoundnessP
     // when the best circle would overshoot the target area, the smallest one that still
     // reaches it is taken instead: fewer wasted points, AR close to the target
     // (once, with a margin for the sampling error of the point count)
-    const double need = 1.05 * (cp.target_ar * out.grain_area / (h * h) - cov.covered()) + 5;
+    const double need = 1.05 * (cp.ar * out.grain_area / (h * h) - cov.covered()) + 5;
     if (!replaced && now > need && need > 0) {
       replaced = true;
       // the smallest candidate (by radius) that still reaches the target

@@ -1,10 +1,15 @@
-"""Small helpers shared by the writers: atomic output files and terminal detection."""
+"""Small helpers shared by the writers: atomic output files, text files, JSON of numpy values and
+terminal detection."""
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 import tempfile
+
+import h5py
+import numpy as np
 
 
 @contextlib.contextmanager
@@ -26,6 +31,13 @@ def atomic_output(path, suffix: str = ".tmp"):
         raise
 
 
+def write_text(path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    with atomic_output(os.fspath(path)) as tmp:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+
+
 def _umask() -> int:
     m = os.umask(0)
     os.umask(m)
@@ -38,10 +50,6 @@ def atomic_h5(path):
     plain write, then renamed onto it. A full disk or any other write error is an OSError naming
     the file, with ``path`` untouched and no temporary file left (HDF5's own writer crashes the
     process when the disk fills during its close)."""
-    import io
-
-    import h5py
-
     path = os.fspath(path)
     buf = io.BytesIO()
     f = h5py.File(buf, "w")
@@ -66,8 +74,6 @@ def isatty() -> bool:
 
 def json_default(o):
     """json.dump's fallback for numpy scalars and arrays (anything else as its str)."""
-    import numpy as np
-
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):

@@ -11,15 +11,16 @@ map back to the input frame.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from . import _core
-from .image import Grain
-from .shape import _outline_of, params as _rparams
+from .settings import check, setting
+from .shape import outline_of
+from .shape import params as roundness_params
 
-__all__ = ["Clump", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_MAX_DEV", "DEFAULT_R_TOL",
+__all__ = ["Clump", "ClumpParams", "make_clump", "clump_params", "DEFAULT_AR", "DEFAULT_MAX_DEV", "DEFAULT_R_TOL",
            "DEFAULT_S_TOL"]
 
 # Default accuracy: AR = 0.995. In bench/bench_clump.py's scan it is the lowest target at which
@@ -33,15 +34,40 @@ DEFAULT_R_TOL = 0.05
 DEFAULT_S_TOL = 0.02
 
 
+@dataclass(frozen=True)
+class ClumpParams:
+    """How a grain becomes a clump, each setting declared once (``clumpcore.settings``; the
+    ranges are those the C++ builder checks, tests/test_settings.py). ``native()`` is the C++
+    struct with the same field names."""
+
+    ar: float = setting(DEFAULT_AR, "target clump area / grain area (AR)", range="(0, 1]")
+    max_dev: float = setting(0.0, "also stop at this Hausdorff deviation (units of d; 0: off)", range=">= 0")
+    max_circles: int = setting(400, "circle cap of one clump", range=">= 1", cli=False)
+    grid: float = setting(0.01, "spacing of the candidate-circle grid (units of d)", range="(1e-4, 0.1]", cli=False)
+
+    def __post_init__(self):
+        check(self)
+
+    def native(self) -> _core.ClumpParams:
+        p = _core.ClumpParams()
+        p.ar, p.max_dev, p.max_circles, p.grid = self.ar, self.max_dev, self.max_circles, self.grid
+        p.check()
+        return p
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ClumpParams":
+        """From a library's stored parameters (libraries before 0.10.0 name ``ar`` ``target_ar``)."""
+        d = dict(d)
+        if "target_ar" in d:
+            d["ar"] = d.pop("target_ar")
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: (0.0 if k == "max_dev" and v is None else v) for k, v in d.items() if k in known})
+
+
 def clump_params(ar: float = DEFAULT_AR, max_dev: float | None = None, max_circles: int = 400,
                  grid: float = 0.01) -> _core.ClumpParams:
-    p = _core.ClumpParams()
-    p.target_ar = float(ar)
-    p.max_dev = 0.0 if max_dev is None else float(max_dev)
-    p.max_circles = int(max_circles)
-    p.grid = float(grid)
-    p.check()
-    return p
+    """The C++ builder's struct of these settings (checked): ``ClumpParams(...).native()``."""
+    return ClumpParams(ar, 0.0 if max_dev is None else max_dev, max_circles, grid).native()
 
 
 @dataclass
@@ -98,11 +124,13 @@ def union_outline(circles: np.ndarray, px: int = 256) -> np.ndarray:
 
 def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MAX_DEV,
                measure_self: bool = True, roundness=None, r_tol: float | None | str = "auto",
-               s_tol: float | None | str = "auto", retries: int = 4, **kw) -> Clump:
+               s_tol: float | None | str = "auto", retries: int = 4, params: ClumpParams | None = None,
+               **kw) -> Clump:
     """Clump of a grain (a :class:`Grain` or an (n, 2) outline).
 
-    ``ar``: target clump area / grain area; ``max_dev``: also stop when the Hausdorff boundary
-    deviation (units of d) is below it (None: AR alone decides). ``measure_self`` measures R and S of the
+    ``params``: the :class:`ClumpParams`; without it they are made of ``ar`` (target clump area
+    / grain area), ``max_dev`` (also stop when the Hausdorff boundary deviation, units of d, is
+    below it; None: AR alone decides) and ``kw`` (``max_circles``, ``grid``). ``measure_self`` measures R and S of the
     clump's own outline (and of the grain) so the shape kept can be compared.
 
     Shape guard (with ``measure_self``): when the clump's own R differs from the grain's by more
@@ -115,12 +143,15 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
     user has asked for fewer circles. ``extra["ar_target"]`` and ``extra["grid"]`` record the
     settings that were used.
     """
+    if params is None:
+        params = ClumpParams(ar=ar, max_dev=0.0 if max_dev is None else max_dev, **kw)
+    ar = params.ar
     if r_tol == "auto":
         r_tol = DEFAULT_R_TOL if ar >= 0.99 else None
     if s_tol == "auto":
         s_tol = DEFAULT_S_TOL if ar >= 0.99 else None
-    outline, src, lab = _outline_of(grain)
-    rp = roundness if roundness is not None else _rparams()
+    outline, src, lab = outline_of(grain)
+    rp = roundness if roundness is not None else roundness_params()
     o = np.asarray(outline, float)
     if o.ndim == 2 and o.shape[0] >= 3 and o.shape[1] == 2 and np.isfinite(o).all():
         a = 0.5 * abs(np.dot(o[:, 0], np.roll(o[:, 1], -1)) - np.dot(o[:, 1], np.roll(o[:, 0], -1)))
@@ -130,10 +161,10 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
                              "clump needs: outlines are read in pixels, so scale vector outlines (e.g. in mm) "
                              "to pixels first")
 
-    grid = kw.pop("grid", 0.01)
+    grid = params.grid
 
     def one(target, grid):
-        cp = clump_params(target, max_dev, grid=grid, **kw)
+        cp = replace(params, ar=target, grid=grid).native()
         d = _core.make_clump(outline, cp, rp)
         c = Clump(circles=d["circles"], is_corner=d["is_corner"], grain_area=d["grain_area"],
                   clump_area=d["clump_area"], ar=d["ar"], polar=d["polar"], centroid=tuple(d["offset"]),
@@ -167,7 +198,7 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
 
     c = one(ar, grid)
     if not measure_self or (r_tol is None and s_tol is None):
-        return _flag(c, kw.get("max_circles", 400), None)
+        return _flag(c, params.max_circles, None)
     ar2 = 1 - (1 - ar) / 2
     attempts = [(ar2, grid), (ar, grid / 2), (ar2, grid / 2), (ar, grid / 4)]
     for target, g in attempts[:retries]:
@@ -178,7 +209,7 @@ def make_clump(grain, ar: float = DEFAULT_AR, max_dev: float | None = DEFAULT_MA
         c2 = one(target, g)
         if (miss(c2), c2.n_c) < (miss(c), c.n_c):
             c = c2
-    return _flag(c, kw.get("max_circles", 400), miss(c))
+    return _flag(c, params.max_circles, miss(c))
 
 
 def _flag(c: "Clump", max_circles: int, shape_miss) -> "Clump":

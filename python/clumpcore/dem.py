@@ -14,14 +14,20 @@ exp(-pi·beta/sqrt(1-beta²)).
 """
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass
 from typing import Sequence
 
+import h5py
 import numpy as np
+from tqdm.auto import tqdm
 
 from . import _core
 from ._core import Material, SimulationError  # noqa: F401
-from ._io import isatty
+from ._io import atomic_h5, isatty, json_default
+from ._version import __version__
+from .vtk import VTKRecorder
 
 __all__ = ["World", "Material", "SimulationError", "PAPER", "clump_circles", "Scene", "rain_scene",
            "disc_scene", "circles_of", "save_checkpoint", "load_checkpoint", "CHECKPOINT_FORMAT",
@@ -162,7 +168,6 @@ class World(_core.World):
         show = isatty() if progress is None else progress
         bar = None
         if show:
-            from tqdm.auto import tqdm
             bar = tqdm(total=n, desc=desc, unit="step", unit_scale=True)
         done = 0
         vtk = getattr(self, "vtk", None)
@@ -185,8 +190,6 @@ class World(_core.World):
         """Write VTK snapshots (``.vtu`` + a ``.pvd`` collection with the physical time, for
         ParaView) into ``folder`` every ``every`` steps of :meth:`run`; the state as it is now
         first. Returns the :class:`clumpcore.export.VTKRecorder` (``world.vtk``; None: off)."""
-        from .export import VTKRecorder
-
         self.vtk = VTKRecorder(folder, every, prefix)
         self.vtk.write(self)
         self.vtk.last = int(self.steps_done) // self.vtk.every
@@ -227,11 +230,6 @@ class World(_core.World):
 
 def save_checkpoint(world: "World", path, attrs: dict | None = None, arrays: dict | None = None) -> None:
     """See ``World.save_checkpoint``; the file is read back by ``load_checkpoint``."""
-    import json
-
-    from . import __version__
-    from ._io import atomic_h5, json_default
-
     state = world.get_state()
     with atomic_h5(path) as f:
         f.attrs["format"] = CHECKPOINT_FORMAT
@@ -251,11 +249,6 @@ def load_checkpoint(path) -> tuple["World", dict, dict]:
     """(world, attrs, arrays) from a checkpoint; the world continues bit-identically. A file
     that is not a checkpoint, of another format version, truncated or corrupt is refused with
     a ValueError naming the problem."""
-    import json
-    import os
-
-    import h5py
-
     path = os.fspath(path)
     try:
         f = h5py.File(path, "r")

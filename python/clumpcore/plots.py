@@ -1,25 +1,36 @@
-"""Pictures (matplotlib, Agg backend): measured grains with their corner and inscribed circles."""
+"""Pictures (matplotlib, drawn on Agg canvases without pyplot, so importing clumpcore never
+changes a user's backend): grains, clumps, libraries, specimens, DEM scenes and shear curves.
+Each function draws what it is given and imports nothing of the pipeline."""
 from __future__ import annotations
 
+import matplotlib.patches as mp
 import numpy as np
+from matplotlib.collections import LineCollection, PatchCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+from matplotlib.ticker import NullFormatter, NullLocator
 
-__all__ = ["plot_measurement", "plot_distribution", "plot_clump", "plot_library_map",
-           "plot_library_histograms", "plot_library_gallery", "plot_specimen", "plot_world"]
+from .curves import moving_average
+
+__all__ = ["figure", "save", "plot_measurement", "plot_distribution", "plot_clump", "plot_library_map",
+           "plot_library_histograms", "plot_library_gallery", "plot_specimen", "plot_world",
+           "plot_shear_box", "plot_shear_curves"]
 
 
-def _figure(figsize=(4.5, 4.5)):
-    import matplotlib
+def figure(figsize=(4.5, 4.5), **kw) -> Figure:
+    """A new figure on its own Agg canvas (``kw``: e.g. ``layout="constrained"``)."""
+    return Figure(figsize=figsize, **kw)
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
 
-    return plt, plt.figure(figsize=figsize)
+def save(fig: Figure, path, dpi: int = 110) -> None:
+    """Write ``fig`` to ``path`` (PNG by the suffix)."""
+    fig.savefig(path, dpi=dpi)
 
 
 def plot_measurement(m, outline: np.ndarray, path, title: str | None = None) -> None:
     """Outline, smoothed outline, corner circles, maximum inscribed circle and the min-area
     rectangle of one measured grain (like Fig. 1 of Zheng & Hryciw-style reports)."""
-    plt, fig = _figure()
+    fig = figure()
     ax = fig.add_subplot(111)
     o = np.vstack([outline, outline[:1]])
     ax.plot(o[:, 0], o[:, 1], color="0.55", lw=0.8, label="outline")
@@ -56,13 +67,12 @@ def plot_measurement(m, outline: np.ndarray, path, title: str | None = None) -> 
     ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=3, frameon=False)
     ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def plot_distribution(ms, path, title: str = "") -> None:
     """Histograms of R and S and the R-S scatter of a set of measurements."""
-    plt, fig = _figure((9, 3))
+    fig = figure((9, 3))
     R = np.array([m.R for m in ms], float)
     S = np.array([m.S for m in ms], float)
     ok = np.isfinite(R)
@@ -76,16 +86,13 @@ def plot_distribution(ms, path, title: str = "") -> None:
     axs[2].set_xlabel("R"), axs[2].set_ylabel("S")
     fig.suptitle(title or f"{ok.sum()} grains", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def plot_clump(clump, path, outline: np.ndarray | None = None, title: str | None = None) -> None:
     """The clump in its normalised frame: corner circles and non-corner circles in two colours
     over the grain outline (like Fig. 2d of the corner-preserving method)."""
-    import matplotlib.patches as mp
-
-    plt, fig = _figure()
+    fig = figure()
     ax = fig.add_subplot(111)
     if outline is not None:
         c, s = np.cos(-clump.angle), np.sin(-clump.angle)
@@ -104,13 +111,12 @@ def plot_clump(clump, path, outline: np.ndarray | None = None, title: str | None
                  fontsize=8)
     ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def plot_library_map(lib, path) -> None:
     """Clumps per (RL, SL) location (like the paper's Fig. 4)."""
-    plt, fig = _figure((5.2, 4.5))
+    fig = figure((5.2, 4.5))
     ax = fig.add_subplot(111)
     c = lib.counts().astype(float)
     c[c == 0] = np.nan
@@ -119,13 +125,12 @@ def plot_library_map(lib, path) -> None:
     ax.set_xlabel("RL = round(100 R)"), ax.set_ylabel("SL = round(100 S)")
     ax.set_title(f"{len(lib)} clumps, {int((lib.counts() > 0).sum())} locations occupied", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def plot_library_histograms(lib, path) -> None:
     """Histograms of RL and SL (like the paper's Fig. 5)."""
-    plt, fig = _figure((8, 3))
+    fig = figure((8, 3))
     axs = fig.subplots(1, 2)
     axs[0].hist(lib.RL, bins=np.arange(-0.5, 101.5, 2), color="tab:red")
     axs[0].set_xlabel("RL")
@@ -134,15 +139,12 @@ def plot_library_histograms(lib, path) -> None:
     for a in axs:
         a.set_ylabel("clumps")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def plot_library_gallery(lib, path, keys=None, n: int = 12) -> None:
     """Selected clumps with their R, S and n_c (like the paper's Fig. 3). By default the clumps
     nearest to an even spread of R at three sphericities."""
-    import matplotlib.patches as mp
-
     if keys is None:
         keys = []
         for s in (0.45, 0.7, 0.95):
@@ -152,7 +154,7 @@ def plot_library_gallery(lib, path, keys=None, n: int = 12) -> None:
                     keys.append(k)
     cols = min(len(keys), n // 3 if n >= 3 else 1) or 1
     rows = int(np.ceil(len(keys) / cols))
-    plt, fig = _figure((2.0 * cols, 2.1 * rows))
+    fig = figure((2.0 * cols, 2.1 * rows))
     for i, k in enumerate(keys):
         c = lib.get(k)
         ax = fig.add_subplot(rows, cols, i + 1)
@@ -163,14 +165,11 @@ def plot_library_gallery(lib, path, keys=None, n: int = 12) -> None:
         ax.set_xticks([]), ax.set_yticks([])
         ax.set_title(f"{k}\nR={c.R:.2f} S={c.S:.2f} n={c.n_c}", fontsize=6)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def _log_ticks(ax, lo: float, hi: float) -> None:
     """Plain labels at 1-2-5 steps on a log axis (the default minor labels overlap)."""
-    from matplotlib.ticker import NullFormatter, NullLocator
-
     ticks = [m * 10.0 ** e for e in range(int(np.floor(np.log10(lo))) - 1, int(np.ceil(np.log10(hi))) + 1)
              for m in (1, 2, 5)]
     ticks = [t for t in ticks if lo / 1.5 <= t <= hi * 1.5]
@@ -180,13 +179,10 @@ def _log_ticks(ax, lo: float, hi: float) -> None:
         ax.xaxis.set_minor_formatter(NullFormatter())
 
 
-def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
+def plot_specimen(spec, psd, shape, path, ks: dict, title: str = "") -> None:
     """Specimen against its targets (like the paper's Fig. 11: size by volume, R and S by number)
-    and the R-S locations drawn (Fig. 10)."""
-    from .specimen import compare
-
-    ks = compare(spec, psd, shape)
-    plt, fig = _figure((13, 3.2))
+    and the R-S locations drawn (Fig. 10); ``ks``: ``specimen.compare(spec, psd, shape)``."""
+    fig = figure((13, 3.2))
     axs = fig.subplots(1, 4)
     o = np.argsort(spec.d)
     axs[0].semilogx(spec.d[o], np.cumsum(spec.area[o]) / spec.area.sum(), label="specimen")
@@ -216,17 +212,13 @@ def plot_specimen(spec, psd, shape, path, title: str = "") -> None:
         axs[1].text(0, 0.5, "discs: R = S = 1", fontsize=9, transform=axs[1].transAxes)
     fig.suptitle(title or f"{spec.N} particles", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def plot_world(world, path, title: str | None = None, color_by: str = "body") -> None:
     """A DEM world: every pebble (filled, coloured by body or by speed), the walls, and a line
     of state (bodies, contacts, coordination, time). ``color_by``: "body" or "speed"."""
-    from matplotlib.collections import LineCollection, PatchCollection
-    import matplotlib.patches as mp
-
-    plt, fig = _figure((6, 6))
+    fig = figure((6, 6))
     ax = fig.add_subplot(111)
     pts, rad, owner = world.pebble_positions, world.pebble_radii, world.pebble_body
     patches = [mp.Circle((x, y), r) for (x, y), r in zip(pts, rad)]
@@ -257,14 +249,10 @@ def plot_world(world, path, title: str | None = None, color_by: str = "body") ->
                  f"t = {world.time * 1e3:.3g} ms", fontsize=8)
     ax.set_xlabel("x (m)"), ax.set_ylabel("y (m)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save(fig, path, dpi=120)
 
 
 def _pebbles(ax, world, lw=0.0):
-    from matplotlib.collections import LineCollection, PatchCollection
-    import matplotlib.patches as mp
-
     pts, rad, owner = world.pebble_positions * 1e3, world.pebble_radii * 1e3, world.pebble_body
     pc = PatchCollection([mp.Circle((x, y), r) for (x, y), r in zip(pts, rad)],
                          array=(owner * 0.618034) % 1.0, cmap="tab20", linewidths=lw,
@@ -279,9 +267,7 @@ def _pebbles(ax, world, lw=0.0):
 def plot_shear_box(world, box, path, title: str | None = None) -> None:
     """A specimen in the shear box (mm), in the manner of the paper's Fig. 12: the whole box
     and two magnified insets (one at the split plane, one at the bottom corner)."""
-    from matplotlib.patches import Rectangle
-
-    plt, fig = _figure((10, 6.2))
+    fig = figure((10, 6.2))
     gs = fig.add_gridspec(2, 2, height_ratios=[1.6, 1])
     ax = fig.add_subplot(gs[0, :])
     _pebbles(ax, world)
@@ -302,20 +288,17 @@ def plot_shear_box(world, box, path, title: str | None = None) -> None:
         a.tick_params(labelsize=7)
         ax.add_patch(Rectangle((x0 - 0.05 * d, y0 - 0.05 * d), 1.05 * d, 1.05 * d, fill=False, ec="r", lw=1))
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path, dpi=130)
 
 
 def plot_shear_curves(test, path, label: str | None = None, ux_max_mm: float | None = None) -> None:
     """τ/σn and uy against ux with the peak marked (the paper's Fig. 13), for a finished
     ``DirectShear`` (or anything with ``curves``, ``result`` and ``cfg``); ``ux_max_mm``: the
     axis to this displacement (an unfinished test against its target)."""
-    plt, fig = _figure((6.5, 6))
+    fig = figure((6.5, 6))
     c, r = test.curves, test.result
     a1 = fig.add_subplot(211)
     ratio = c["T_N"] / c["P_N"]
-    from .shear.analysis import moving_average
-
     k = max(1, int(round(r.smoothing_window_mm / max(np.median(np.diff(c["ux_mm"])), 1e-12))))
     a1.plot(c["ux_mm"], ratio, color="0.7", lw=0.6, label="T/P (recorded)")
     a1.plot(c["ux_mm"], moving_average(ratio, k | 1), color="C0", lw=1.4,
@@ -342,5 +325,4 @@ def plot_shear_curves(test, path, label: str | None = None, ux_max_mm: float | N
     a1.set_title(label or f"{cfg.preset} {cfg.state}, scale {cfg.scale:g}, σn = {cfg.sigma_kpa:g} kPa, "
                           f"I = {cfg.inertial:g}, n = {r.n_consolidated:.3f}, N = {r.N}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path, dpi=130)

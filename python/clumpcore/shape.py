@@ -14,9 +14,11 @@ and corner circles smaller than ``resolved_radius_px`` count with a fading weigh
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from . import _core
 from ._io import isatty
@@ -153,7 +155,7 @@ def _from_dict(d: dict, source: str = "", label: int = 0) -> Measurement:
         key_points=d["key_points"], noise_px=d.get("noise_px", 0.0), source=source, label=label)
 
 
-def _outline_of(g) -> tuple:
+def outline_of(g) -> tuple:
     """(outline, source, label) of a Grain, an (n, 2) outline, or a single-grain image array."""
     if isinstance(g, Grain):
         return g.outline, g.source, g.label
@@ -174,7 +176,7 @@ def measure(grain, p: RoundnessParams | None = None, **kw) -> Measurement:
         p = params(**kw)
     elif kw:
         raise ValueError("give either a RoundnessParams or keyword parameters, not both")
-    outline, src, lab = _outline_of(grain)
+    outline, src, lab = outline_of(grain)
     return _from_dict(_core.measure(outline, p), src, lab)
 
 
@@ -197,11 +199,9 @@ def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
     not depend on the thread count or chunk size. When most grains are below R_MIN_D_PX a
     ``UserWarning`` says so (``warn_resolution=False``: silent).
     """
-    from tqdm.auto import tqdm
-
     if p is None:
         p = params(**kw)
-    items = [_outline_of(g) for g in grains]
+    items = [outline_of(g) for g in grains]
     out, errors = [None] * len(items), []
     bar = tqdm(total=len(items), desc="measure", unit="grain",
                disable=(progress is False) or (progress is None and not isatty()))
@@ -220,7 +220,5 @@ def measure_many(grains, p: RoundnessParams | None = None, threads: int = 0,
     if warn_resolution:
         w = resolution_warning(out)
         if w:
-            import warnings
-
             warnings.warn(w, stacklevel=2)
     return out, errors

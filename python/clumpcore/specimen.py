@@ -2,58 +2,26 @@
 library scaled to their sizes (the paper's steps 1-3)."""
 from __future__ import annotations
 
+import json
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 
+import h5py
 import numpy as np
 
-from .image import EDGE_MARGIN
-from .psd import RosinRammler, fractions
+from . import _core
+from ._io import atomic_h5
+from .image import EDGE_MARGIN, read_grains
+from .psd import RosinRammler, TabulatedPSD, fractions
 from .sampling import ShapeDistribution, draw_locations
+from .shape import measure_many
+from .soils import PRESETS, preset
 
 __all__ = ["Specimen", "make_specimen", "PRESETS", "preset", "compare", "GrainSoil", "from_grains"]
 
-# Paper's soils: D (mm), lambda, mean R and S (IB also its covariance). The paper gives only the
-# means of the others; their covariance is assumed from IB's: the same coefficients of variation
-# of R and S (sd / mean = 0.228 and 0.238) and the same correlation (-0.080). IB's absolute spread
-# would put 14 % of 30A's distribution below R = 0, and truncating it there moves the mean from
-# 0.15 to 0.185; scaled with the mean, every soil's truncated mean R is within 0.001 of the paper's.
-# The S = 1 edge still lowers mean S by 0.02-0.03 where Sm >= 0.72 (IB's own measured spread too).
 MAX_PARTICLES = 1_000_000
-_IB_COV = ((0.0193, -0.0019), (-0.0019, 0.0293))
-_CV = (math.sqrt(_IB_COV[0][0]) / 0.61, math.sqrt(_IB_COV[1][1]) / 0.72)
-_RHO = _IB_COV[0][1] / math.sqrt(_IB_COV[0][0] * _IB_COV[1][1])
-
-
-def _cov_like_ib(mean) -> tuple:
-    sr, ss = _CV[0] * mean[0], _CV[1] * mean[1]
-    return ((sr * sr, _RHO * sr * ss), (_RHO * sr * ss, ss * ss))
-
-
-_ASSUMED = "covariance scaled from IB's (same coefficients of variation and correlation)"
-PRESETS = {
-    "IB": dict(D=1.2, lam=2.3, mean=(0.61, 0.72), cov=_IB_COV),
-    "30A": dict(D=0.67, lam=5, mean=(0.15, 0.69), cov=_cov_like_ib((0.15, 0.69)), assumed=_ASSUMED),
-    "CG": dict(D=0.87, lam=5, mean=(0.23, 0.56), cov=_cov_like_ib((0.23, 0.56)), assumed=_ASSUMED),
-    "LB": dict(D=0.80, lam=9, mean=(0.41, 0.76), cov=_cov_like_ib((0.41, 0.76)), assumed=_ASSUMED),
-    "IIA": dict(D=0.90, lam=3, mean=(0.62, 0.72), cov=_cov_like_ib((0.62, 0.72)), assumed=_ASSUMED),
-    "GB": dict(D=1.10, lam=10, mean=(1.0, 1.0), cov=None, discs=True),
-    "WGLB": dict(D=1.40, lam=1, mean=(0.41, 0.76), cov=_cov_like_ib((0.41, 0.76)), d_cut_mm=0.15,
-                 assumed=_ASSUMED),
-    # IIA's sizes and roundness with lower sphericity (the paper's sphericity study)
-    "IIA_0.52": dict(D=0.90, lam=3, mean=(0.62, 0.52), cov=_cov_like_ib((0.62, 0.52)), assumed=_ASSUMED),
-    "IIA_0.32": dict(D=0.90, lam=3, mean=(0.62, 0.32), cov=_cov_like_ib((0.62, 0.32)), assumed=_ASSUMED),
-}
-
-
-def preset(name: str):
-    """(RosinRammler, ShapeDistribution or None for discs, extra options) of a paper soil."""
-    if name not in PRESETS:
-        raise ValueError(f"unknown soil preset {name!r}; known: {', '.join(PRESETS)}")
-    p = PRESETS[name]
-    shape = None if p.get("discs") else ShapeDistribution(p["mean"], p["cov"])
-    return RosinRammler(p["D"], p["lam"]), shape, {k: p[k] for k in ("d_cut_mm",) if k in p}
 
 
 @dataclass
@@ -86,13 +54,10 @@ class Specimen:
 
     def save(self, path) -> None:
         """HDF5, written to a temporary file and renamed into place."""
-        from ._io import atomic_h5
-
         with atomic_h5(path) as f:
             f.attrs["format"] = "clumpcore-specimen"
             f.attrs["format_version"] = 1
             f.attrs["thickness_mm"] = self.thickness_mm
-            import json
 
             f.attrs["info"] = json.dumps(self.info, sort_keys=True, default=str)
             for name in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar"):
@@ -100,10 +65,6 @@ class Specimen:
 
     @classmethod
     def load(cls, path) -> "Specimen":
-        import json
-
-        import h5py
-
         try:
             f = h5py.File(os.fspath(path), "r")
         except OSError as e:
@@ -187,8 +148,6 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
                         area, area * d ** 2 / 8, thickness_mm, info | {"shape": "discs"})
     dr = draw_locations(lib.counts(), shape, n, rng, empty)
     if dr.mean_shift > warn_shift:
-        import warnings
-
         warnings.warn(f"the library is sparse for this shape distribution: {100 * dr.empty_mass:.0f} % of its "
                       f"probability lies on empty locations and moved on average {dr.mean_shift:.3f} (R, S) to "
                       "the nearest clumps; extend the library (clumpcore library extend)", stacklevel=2)
@@ -232,8 +191,6 @@ def simplify_clumps(circles, off, is_corner, d, R, S, area, polar, small_ar=None
       union area, centred on its centroid.
 
     ``info``: how many particles changed each way and the circle counts before and after."""
-    from . import _core
-
     if small_ar is not None and not (0 < small_ar <= 1):
         raise ValueError(f"small_ar must be in (0, 1], got {small_ar}")
     if disc_rs is not None and not (0 < disc_rs <= 1):
@@ -354,10 +311,6 @@ def from_grains(paths, pixel_size_mm: float, psd: str = "fit", shape: str = "gau
     Shapes: ``shape="gaussian"`` fits the 2-D Gaussian of (R, S) (the paper's Step 2),
     ``"empirical"`` samples the measured pairs. Grains whose R is undefined count for the size
     curve but not for the shape distribution (reported)."""
-    from .image import read_grains
-    from .psd import RosinRammler, TabulatedPSD
-    from .shape import measure_many
-
     if not (isinstance(pixel_size_mm, (int, float)) and math.isfinite(pixel_size_mm) and pixel_size_mm > 0):
         raise ValueError(f"pixel size must be > 0 mm, got {pixel_size_mm}")
     if psd not in ("fit", "measured"):

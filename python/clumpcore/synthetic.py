@@ -9,7 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
+
+from . import _core
 
 __all__ = [
     "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle", "rectangle_with_corners",
@@ -145,8 +148,6 @@ def smooth_noise(shape, corr_px: float, seed: int = 0) -> np.ndarray:
     """A smooth Gaussian random field on a pixel grid of the given shape, of unit standard
     deviation, with covariance exp(-r^2 / (2 corr_px^2)) (white noise blurred by a Gaussian of
     sigma corr_px / sqrt(2)). Reproducible from ``seed``."""
-    import cv2
-
     if not corr_px > 0:
         raise ValueError(f"noise correlation length must be > 0 px, got {corr_px}")
     rng = np.random.default_rng(seed)
@@ -240,8 +241,6 @@ class GrainSpec:
 
     def mask(self) -> np.ndarray:
         """Binary image of the grain with equal-area diameter close to ``diameter_px``."""
-        from . import _core
-
         core, rc, k, amp, ph = self._parts()
         args = (np.ascontiguousarray(core), rc, k.tolist(), amp.tolist(), ph.tolist())
         # the area is not known in closed form: measure it on a coarse raster, then rasterise

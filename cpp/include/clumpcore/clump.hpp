@@ -30,7 +30,7 @@ Polygon union_outline(const std::vector<Circle>& circles, double px);
 std::vector<Vec2> union_boundary_points(const std::vector<Circle>& circles, double spacing);
 
 struct ClumpParams {
-  double target_ar = 0.995;  // stop when clump area / grain area reaches this
+  double ar = 0.995;  // stop when clump area / grain area reaches this
   double max_dev = 0;        // ... or when the Hausdorff deviation (units of d) is below this (0: off)
   int max_circles = 400;     // hard cap
   double grid = 1.0 / 100;   // coverage sample spacing (units of d)

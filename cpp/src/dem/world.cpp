@@ -202,6 +202,23 @@ void World::set_wall_friction(int wall, double friction) {
   dt_valid_ = guard_valid_ = false;
 }
 
+void World::set_wall_velocity(int wall, Vec2 velocity) {
+  if (wall < 0 || wall >= static_cast<int>(walls_.size())) throw InputError("no wall " + std::to_string(wall));
+  if (!velocity.allFinite()) throw InputError("wall velocity must be finite");
+  walls_[wall].velocity = velocity;
+}
+
+void World::set_servo(int servo, std::optional<double> target, std::optional<bool> active,
+                      std::optional<double> vmax) {
+  if (servo < 0 || servo >= static_cast<int>(servos_.size())) throw InputError("no servo " + std::to_string(servo));
+  if (target && (!(*target >= 0) || !std::isfinite(*target))) throw InputError("servo: target stress must be >= 0");
+  if (vmax && (!(*vmax > 0) || !std::isfinite(*vmax))) throw InputError("servo: vmax must be > 0");
+  Servo& s = servos_[servo];
+  if (target) s.target = *target;
+  if (vmax) s.vmax = *vmax;
+  if (active) s.active = *active;
+}
+
 bool World::wall_friction_used() const {
   if (mat_pw_.friction > 0) return true;
   for (const auto& w : walls_)

@@ -1,10 +1,11 @@
 """The 2D direct shear test (the paper's experiment): a box of wall groups over the DEM engine
 (``apparatus``), the staged protocol with checkpoints (``protocol``) and the peak analysis
 (``analysis``). Start with ``run_test`` or ``DirectShear``."""
+from ..library.default import default_library_path
 from .analysis import Peak, moving_average, peak
 from .apparatus import ShearBox, add_cap, build_box, escaped, porosity
 from .protocol import STAGES, DirectShear, ShearConfig, ShearResult, TestStopped, shear_velocity, stop_on_signals
-from .run import default_library_path, make_shear_specimen, run_test
+from .run import make_shear_specimen, run_test
 
 __all__ = ["Peak", "moving_average", "peak", "ShearBox", "add_cap", "build_box", "escaped", "porosity",
            "STAGES", "DirectShear", "ShearConfig", "ShearResult", "TestStopped", "shear_velocity",

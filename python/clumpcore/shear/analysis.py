@@ -5,6 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..curves import moving_average
+
 
 @dataclass
 class Peak:
@@ -15,18 +17,6 @@ class Peak:
     ratio: float        # T/P at the peak (smoothed)
     window: float       # smoothing window (same unit as ux)
     samples: int        # samples in the window
-
-
-def moving_average(y: np.ndarray, k: int) -> np.ndarray:
-    """Centred moving average over k samples (k odd; shrinks at the ends)."""
-    y = np.asarray(y, float)
-    if k <= 1 or len(y) < 2:
-        return y.copy()
-    h = k // 2
-    c = np.concatenate([[0.0], np.cumsum(y)])
-    i = np.arange(len(y))
-    lo, hi = np.maximum(0, i - h), np.minimum(len(y), i + h + 1)
-    return (c[hi] - c[lo]) / (hi - lo)
 
 
 def peak(ux: np.ndarray, uy: np.ndarray, T: np.ndarray, P: np.ndarray, window: float,

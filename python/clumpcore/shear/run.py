@@ -2,66 +2,15 @@
 from __future__ import annotations
 
 import os
-import sys
 
+from ..library.default import open_library_for
+from ..soils import check_preset, preset
+from ..specimen import make_specimen
 from .protocol import DirectShear, ShearConfig, ShearResult, stop_on_signals
-
-
-def default_library_path() -> str:
-    """Where the default library is cached: $CLUMPCORE_CACHE, else $XDG_CACHE_HOME/clumpcore,
-    else ~/.cache/clumpcore; the file is library-default.h5."""
-    base = os.environ.get("CLUMPCORE_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "clumpcore")
-    return os.path.join(base, "library-default.h5")
-
-
-def extend_for_presets(path, names=None, progress: bool | None = None) -> dict:
-    """Extend the library at ``path`` (in place, atomically) with grains aimed at the
-    locations each preset soil's shape distribution needs but finds (nearly) empty; presets the
-    library was already extended for are skipped, so the result depends only on the list.
-    Returns {preset: report of ``ClumpLibrary.extend``}."""
-    import json
-
-    from ..library import ClumpLibrary
-    from ..specimen import PRESETS, preset
-
-    names = [n for n in PRESETS if not PRESETS[n].get("discs")] if names is None else list(names)
-    with ClumpLibrary.open(path) as lib:
-        done = {e.get("name") for e in json.loads(lib.attrs["parameters"]).get("extensions", [])}
-    out = {}
-    for i, name in enumerate(names):
-        if name in done:
-            continue
-        _, shape, _ = preset(name)
-        out[name] = ClumpLibrary.extend(path, shape, name=name, seed=1000 + list(PRESETS).index(name),
-                                        progress=progress)
-    return out
-
-
-def open_default_library(progress: bool | None = None):
-    """The default library (50,000 uniform + 50,000 targeted synthetic grains, seed 0, plus the
-    real grains of ../shared/data/grains when present), extended with grains aimed at what the
-    paper's soils need (``extend_for_presets``), built on first use (about 10 minutes on 2
-    cores; resumable) and cached at ``default_library_path()``."""
-    from ..library import ClumpLibrary
-
-    path = default_library_path()
-    if not os.path.exists(path):
-        from ..cli import default_data_dir
-
-        d = default_data_dir()
-        print(f"building the default clump library at {path} (once; about 10 minutes on 2 cores)",
-              file=sys.stderr)
-        ClumpLibrary.build(path, sources=[d] if d else [], synthetic=50_000, targeted=50_000, seed=0,
-                           progress=progress)
-    extend_for_presets(path, progress=progress)
-    return ClumpLibrary.open(path)
 
 
 def make_shear_specimen(cfg: ShearConfig, lib=None):
     """(specimen, psd) of ``cfg.preset`` for the scaled box at ``cfg.porosity``, seeded."""
-    from ..specimen import make_specimen, preset
-
     psd, shape, extra = preset(cfg.preset)
     if shape is not None and lib is None:
         raise ValueError(f"preset {cfg.preset} needs a clump library (give one, or use the default)")
@@ -79,36 +28,28 @@ def make_shear_specimen(cfg: ShearConfig, lib=None):
 
 def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: bool = False,
              progress: bool | None = None, stages: tuple = ("prepare", "consolidate", "shear"),
-             threads: int | None = None) -> DirectShear:
+             threads: int | None = None, specimen=None) -> DirectShear:
     """Run (or, with ``resume``, continue) a test; ``library``: a path, an open ClumpLibrary or
     None for the default library. Returns the DirectShear (``.result``, ``.curves``). SIGTERM or
     a first Ctrl-C stops it at a chunk's end with a checkpoint (``TestStopped``). ``threads``
-    with ``resume``: continue on that many threads (the results do not depend on it)."""
+    with ``resume``: continue on that many threads (the results do not depend on it). ``specimen``:
+    the (specimen, psd) that ``make_shear_specimen(cfg, library)`` gives, when the caller has it
+    already (it is not drawn again)."""
     with stop_on_signals():
-        return _run_test(cfg, out, library, resume, progress, stages, threads)
+        return _run_test(cfg, out, library, resume, progress, stages, threads, specimen)
 
 
-def _run_test(cfg, out, library, resume, progress, stages, threads=None) -> DirectShear:
+def _run_test(cfg, out, library, resume, progress, stages, threads=None, specimen=None) -> DirectShear:
     if resume:
         if out is None:
             raise ValueError("resume needs the output folder of the run")
         ds = DirectShear.resume(out, progress, threads)
         ds.run()
         return ds
-    from ..library import ClumpLibrary
-    from ..specimen import PRESETS
-
-    if cfg.preset not in PRESETS:
-        raise ValueError(f"unknown soil preset {cfg.preset!r}; known: {', '.join(PRESETS)}")
-    lib, own = library, False
-    if PRESETS[cfg.preset].get("discs"):
-        lib = None
-    elif isinstance(library, (str, os.PathLike)):
-        lib, own = ClumpLibrary.open(library), True
-    elif library is None:
-        lib, own = open_default_library(progress), True
+    check_preset(cfg.preset)
+    lib, own = open_library_for([cfg.preset], library, progress)
     try:
-        spec, psd = make_shear_specimen(cfg, lib)
+        spec, psd = specimen if specimen is not None else make_shear_specimen(cfg, lib)
         lib_info = None if lib is None else {"path": os.path.abspath(lib.path), "clumps": len(lib),
                                              "generator": str(lib.attrs.get("generator", ""))}
     finally:
@@ -125,5 +66,4 @@ def _run_test(cfg, out, library, resume, progress, stages, threads=None) -> Dire
     return ds
 
 
-__all__ = ["default_library_path", "open_default_library", "extend_for_presets", "make_shear_specimen", "run_test",
-           "ShearResult"]
+__all__ = ["make_shear_specimen", "run_test", "ShearResult"]

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "clumpcore/dem/contact.hpp"
@@ -95,6 +96,12 @@ class World {
   /// One wall's friction coefficient (< 0: the particle-wall material's), e.g. smooth side
   /// walls beside a rough floor.
   void set_wall_friction(int wall, double friction);
+  /// One wall's velocity from now on (finite).
+  void set_wall_velocity(int wall, Vec2 velocity);
+  /// A servo's target stress (>= 0), whether it acts, and its speed limit (> 0); unset fields
+  /// stay as they are.
+  void set_servo(int servo, std::optional<double> target, std::optional<bool> active,
+                 std::optional<double> vmax);
   /// Whether any particle-wall contact can carry shear (the material's or a wall's friction).
   bool wall_friction_used() const;
   const Material& material(bool wall_pair) const { return wall_pair ? mat_pw_ : mat_pp_; }
@@ -134,6 +141,18 @@ class World {
   State state() const;
   void set_state(const State& s);
   static constexpr int kStateVersion = 2;
+
+  // ---- read access for bindings and recorders ------------------------------------------------
+  const std::vector<Wall>& walls() const { return walls_; }
+  const std::vector<Servo>& servos() const { return servos_; }
+  /// Pose and velocity (3 per body: x, y, theta) for in-place editing through a view: while a
+  /// view is alive (acquire_view .. release_view) the world refuses to add bodies or load a
+  /// state, which would move these vectors.
+  std::vector<double>& poses_for_view() { return pos_; }
+  std::vector<double>& velocities_for_view() { return vel_; }
+  void acquire_view() { ++live_views_; }
+  void release_view() { --live_views_; }
+  int live_views() const { return live_views_; }
 
   // ---- state (flat arrays; numpy views in Python) ------------------------------------------
   int n_bodies() const { return static_cast<int>(mass_.size()); }

@@ -39,8 +39,10 @@ import os
 
 import numpy as np
 
-from ..export import _num, _shares, _write_text, write_rigid_infile
-from .protocol import _G, shear_velocity
+from .._io import write_text
+from ..shear.protocol import GRAVITY, shear_velocity
+from .common import mass_shares, number
+from .lammps import write_rigid_infile
 
 __all__ = ["to_lammps_shear", "read_shear_out"]
 
@@ -113,23 +115,23 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
     # integrated as discs (nve/sphere disc: I = m r²/2, ours)
     disc = np.bincount(body, minlength=nb) == 1
     ptype = np.where(disc[body], 3, 1)
-    rows = [f"{i + 1} {ptype[i]} {_num(pts[i, 0])} {_num(pts[i, 1])} 0 {_num(2 * rad[i])} {_num(dens)} {body[i] + 1}"
+    rows = [f"{i + 1} {ptype[i]} {number(pts[i, 0])} {number(pts[i, 1])} 0 {number(2 * rad[i])} {number(dens)} {body[i] + 1}"
             for i in range(n_p)]
     for k, p in enumerate(np.vstack([lower, upper, cap])):
-        rows.append(f"{n_p + k + 1} 2 {_num(p[0])} {_num(p[1])} 0 {_num(2 * rw)} {_num(dens)} 0")
+        rows.append(f"{n_p + k + 1} 2 {number(p[0])} {number(p[1])} 0 {number(2 * rw)} {number(dens)} 0")
     data = ["clumpcore direct shear box", "", f"{len(rows)} atoms", "3 atom types", "0 bonds", "1 bond types", "",
-            f"{_num(lo[0])} {_num(hi[0])} xlo xhi", f"{_num(lo[1])} {_num(hi[1])} ylo yhi",
-            f"{_num(-t / 2)} {_num(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "2 1.0", "3 1.0", "", "Atoms # hybrid", "", *rows]
-    _write_text(os.path.join(folder, "shear.data"), "\n".join(data) + "\n")
+            f"{number(lo[0])} {number(hi[0])} xlo xhi", f"{number(lo[1])} {number(hi[1])} ylo yhi",
+            f"{number(-t / 2)} {number(t / 2)} zlo zhi", "", "Masses", "", "1 1.0", "2 1.0", "3 1.0", "", "Atoms # hybrid", "", *rows]
+    write_text(os.path.join(folder, "shear.data"), "\n".join(data) + "\n")
     write_rigid_infile(os.path.join(folder, "bodies.infile"), np.flatnonzero(~disc), mass, pos, vel, inertia)
     first = np.searchsorted(body, np.arange(nb + 1))
-    m_atom = np.concatenate([_shares(local[first[b]:first[b + 1]], rad[first[b]:first[b + 1]], mass[b])
+    m_atom = np.concatenate([mass_shares(local[first[b]:first[b + 1]], rad[first[b]:first[b + 1]], mass[b])
                              for b in range(nb)])
     # wall spheres do not move by forces (any mass); the cap's spheres share its mass
     m_cap = cap_mass_fraction * float(mass.sum())
     m_all = np.concatenate([m_atom, np.full(n_l + n_u, m_med), np.full(n_c, m_cap / n_c)])
-    _write_text(os.path.join(folder, "masses.atoms"),
-                f"# atom-ID mass (kg)\n{len(m_all)}\n" + "\n".join(f"{i + 1} {_num(m)}" for i, m in enumerate(m_all)) + "\n")
+    write_text(os.path.join(folder, "masses.atoms"),
+                f"# atom-ID mass (kg)\n{len(m_all)}\n" + "\n".join(f"{i + 1} {number(m)}" for i, m in enumerate(m_all)) + "\n")
     # stages
     v = shear_velocity(c.inertial, sigma, c.density, c.band_d50) if "velocity" not in ds.info else ds.info["velocity"]
     dt = float(w.dt)
@@ -141,14 +143,14 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
     if not consolidate and start != "consolidated":
         raise ValueError("LAMMPS shear export: consolidate=False needs a consolidated test")
     H = c.box[1]
-    g_rain = _G * c.rain_gravity
+    g_rain = GRAVITY * c.rain_gravity
     ke_end = c.rain_energy * float(mass.sum()) * g_rain * 0.5 * H
     t_fall = math.sqrt(2 * max(top, 1e-9) / g_rain)
     skin = w.skin_used
     def pair(mu, muw):
-        p = f"hooke {_num(kn)} {_num(gn)} tangential linear_history {_num(kt)} {_num(xt)} {_num(mu)} damping mass_velocity"
+        p = f"hooke {number(kn)} {number(gn)} tangential linear_history {number(kt)} {number(xt)} {number(mu)} damping mass_velocity"
         # wall contacts: a dashpot of its own (damping velocity), the wall's mass infinite
-        q = (f"hooke {_num(knw)} {_num(gnw * m_med)} tangential linear_history {_num(ktw)} {_num(xtw)} {_num(muw)} "
+        q = (f"hooke {number(knw)} {number(gnw * m_med)} tangential linear_history {number(ktw)} {number(xtw)} {number(muw)} "
              "damping velocity")
         return [f"pair_coeff 1 1 {p}", f"pair_coeff 1 3 {p}", f"pair_coeff 3 3 {p}", f"pair_coeff 1 2 {q}",
                 f"pair_coeff 2 3 {q}", f"pair_coeff 2 2 {q}"]
@@ -160,12 +162,12 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
         # ranks split the box along x (the column is taller than the specimen: a split in y
         # would leave one rank the whole pile), evened out by atom counts, again every 20,000 steps
         "processors * 1 1",
-        f"comm_modify vel yes cutoff {_num(2.5 * reach)}", "newton off", "read_data shear.data",
+        f"comm_modify vel yes cutoff {number(2.5 * reach)}", "newton off", "read_data shear.data",
         "balance 1.0 shift x 20 1.0",
         "variable m atomfile masses.atoms", "set group all mass v_m",
         "group peb type 1 3", "group clumps type 1", "group discs type 3", f"group lower id {ids[1] + 1}:{ids[2]}", f"group upper id {ids[2] + 1}:{ids[3]}",
         f"group cap id {ids[3] + 1}:{ids[4]}",
-        f"neighbor {_num(max(skin, 0.2 * rw))} bin",
+        f"neighbor {number(max(skin, 0.2 * rw))} bin",
         "neigh_modify delay 0 every 1 check yes exclude molecule/intra peb exclude type 2 2",
         "pair_style granular", *pair(mu_c, mu_c),
         *(["fix bodies clumps rigid/small molecule infile bodies.infile"] if np.any(~disc) else []),
@@ -174,50 +176,50 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
         # temperature counts 2: a negative count for boxes with few free spheres. The kinetic
         # energy (thermo ke, used below) does not depend on the count; keep it positive
         f"compute_modify thermo_temp extra/dof {-3 * n_p}",
-        f"timestep {_num(dt)}", "fix bal all balance 20000 1.05 shift x 20 1.05",
+        f"timestep {number(dt)}", "fix bal all balance 20000 1.05 shift x 20 1.05",
         "thermo_style custom step time ke", "thermo 10000", "thermo_modify flush yes",
         "variable ycap equal xcm(cap,y)", "variable vcap equal abs(vcm(cap,y))"]
     if start == "raining":
         deck += [f"# rain: {c.rain_gravity:g} g until KE < {c.rain_energy:g} M g H/2, after the fall",
-                 f"fix grav peb gravity {_num(g_rain)} vector 0 -1 0",
-                 f"variable rained equal (ke<{_num(ke_end)})*(time>{_num(t_fall)})",
+                 f"fix grav peb gravity {number(g_rain)} vector 0 -1 0",
+                 f"variable rained equal (ke<{number(ke_end)})*(time>{number(t_fall)})",
                  "fix rainend all halt 2000 v_rained > 0.5 error continue",
                  f"run {int(steps_max)}", "unfix rainend", "unfix grav",
                  "variable rainsteps equal step", 'print "RAIN_STEPS ${rainsteps}"']
     if start in ("raining", "prepared"):
         deck += ["# the cap lowered onto the pile",
-                 f"variable dy equal bound(peb,ymax)+{_num(float(rad.max()) + 2 * rw + 0.02 * d50)}-v_ycap",
+                 f"variable dy equal bound(peb,ymax)+{number(float(rad.max()) + 2 * rw + 0.02 * d50)}-v_ycap",
                  "displace_atoms cap move 0 v_dy 0"]
-    deck += [f"# consolidation under a dead load of sigma_n L t = {_num(F)} N",
-             f"fix grav peb gravity {_num(_G)} vector 0 -1 0",
+    deck += [f"# consolidation under a dead load of sigma_n L t = {number(F)} N",
+             f"fix grav peb gravity {number(GRAVITY)} vector 0 -1 0",
              "fix capnve cap nve", "fix capx cap setforce 0 NULL 0",
-             f"fix load cap aveforce NULL {_num(-F / n_c)} NULL",
+             f"fix load cap aveforce NULL {number(-F / n_c)} NULL",
              # while it comes down, a dashpot holds the cap at our approach speed (cap_approach)
              # until it carries half the load (over 2000 steps); the contacts' dashpots settle it
-             f"fix capdamp cap viscous {_num(F / max(c.cap_approach, c.cap_vmax) / n_c)}",
+             f"fix capdamp cap viscous {number(F / max(c.cap_approach, c.cap_vmax) / n_c)}",
              "fix capf all ave/time 10 200 2000 f_load[2]",    # the cap's load over 2000 steps
-             f"variable landed equal f_capf>{_num(0.5 * F)}",
+             f"variable landed equal f_capf>{number(0.5 * F)}",
              "fix landend all halt 2000 v_landed > 0.5 error continue",
              f"run {int(steps_max)}", "unfix landend", "unfix capf", "unfix capdamp",
              "fix capv all ave/time 100 20 2000 v_vcap",
-             f"variable settled equal (elapsed>10000)*(f_capv<{_num(0.01 * v)})",
+             f"variable settled equal (elapsed>10000)*(f_capv<{number(0.01 * v)})",
              *(["fix consend all halt 2000 v_settled > 0.5 error continue",
                 f"run {int(steps_max)}", "unfix consend"] if consolidate else []),
              "variable h0 equal v_ycap", 'print "CONSOLIDATED_CAP ${h0}"',
              "variable s0 equal step", 'print "CONSOLIDATED_STEP ${s0}"',
              "# shear",
              *pair(c.friction_shear, c.friction_wall),
-             f"fix mv lower move linear {_num(v)} 0 0",
+             f"fix mv lower move linear {number(v)} 0 0",
              "compute fu upper reduce sum fx", "compute fl lower reduce sum fx",
              "variable S0 equal ${s0}", "variable Y0 equal ${h0}",
-             f"variable ux equal {_num(v)}*(step-v_S0)*dt", "variable uy equal v_ycap-v_Y0",
+             f"variable ux equal {number(v)}*(step-v_S0)*dt", "variable uy equal v_ycap-v_Y0",
              # the cap belongs to the upper half (as ours): T adds its horizontal force, which
              # setforce zeroes after summing it (f_capx[1]); P is the cap's contact force
              # before the load is added (f_load[2])
              "variable T equal c_fu+f_capx[1]", "variable Tl equal -c_fl", "variable P equal f_load[2]",
              f"fix rec all ave/time {every} 1 {every} v_ux v_uy v_T v_Tl v_P file shear.out format \" %.10g\"",
              f"run {total}", 'print "SHEAR_DONE"']
-    _write_text(os.path.join(folder, "in.shear"), "\n".join(deck) + "\n")
+    write_text(os.path.join(folder, "in.shear"), "\n".join(deck) + "\n")
     return {"folder": folder, "start": start, "bodies": nb, "discs": int(disc.sum()), "pebbles": n_p, "wall_atoms": n_l + n_u, "cap_atoms": n_c,
             "velocity": v, "dt": dt, "shear_steps": total, "record_every": every, "dead_load_N": F,
             "wall_radius": rw, "kn": kn, "kn_wall": knw, "gamma_n": gn, "gamma_n_wall": gnw,

@@ -1,0 +1,35 @@
+"""Command line: ``clumpcore measure | clump | library | specimen | shear | study | export | demo``.
+User errors print one line, never a traceback. One module per command (``grains``: measure and
+clump), ``parser`` builds the options, ``common`` holds what they share."""
+from __future__ import annotations
+
+import sys
+
+from ..shear import TestStopped
+from .parser import build_parser
+
+__all__ = ["main", "build_parser"]
+
+
+def main(argv=None) -> int:
+    a = build_parser().parse_args(argv)
+    try:
+        return a.func(a)
+    except (ValueError, OSError, RuntimeError, KeyError, OverflowError) as e:
+        # OSError covers missing, unwritable and full outputs (PermissionError, IsADirectoryError,
+        # FileExistsError, ENOSPC): one line naming the problem, no traceback
+        msg = str(e) if not isinstance(e, KeyError) else str(e.args[0]) if e.args else "key error"
+        print(f"clumpcore {a.cmd}: error: {msg}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"clumpcore {a.cmd}: error: out of memory (the job is too large for this machine)", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"clumpcore {a.cmd}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:
+        if not isinstance(e, TestStopped):
+            raise
+        print(f"clumpcore {a.cmd}: {e}", file=sys.stderr)
+        return 3
+

@@ -1,0 +1,111 @@
+"""What the commands share: checked output paths, CSV output, reading grain inputs, the
+roundness-parameter and image-reading options."""
+from __future__ import annotations
+
+import csv
+import os
+import re
+import sys
+
+from .._io import atomic_output
+from ..image import EDGE_MARGIN, read_grains
+from ..shape import params
+
+
+def write_csv_atomic(path: str, rows: list) -> None:
+    """Write rows (dicts) to CSV through a temporary file renamed into place."""
+    if not rows:
+        raise ValueError("no grain was measured; nothing to write")
+    keys = list(rows[0].keys())
+    with atomic_output(path, ".csv") as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
+                        for k, v in r.items()})
+
+
+def reason_class(why: str) -> str:
+    """The kind of a rejection reason (its text up to the first number or colon)."""
+    return re.split(r"[:(0-9]", str(why), maxsplit=1)[0].strip() or str(why)
+
+
+def _writable_parent(path: str, what: str) -> None:
+    """The nearest existing folder above ``path`` must be a writable folder."""
+    d = os.path.abspath(path)
+    while not os.path.exists(d):
+        d = os.path.dirname(d)
+    if not os.path.isdir(d):
+        raise ValueError(f"{what}: {d} is a file, so {path} cannot be created")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise PermissionError(f"{what}: cannot write in {d} (permission denied)")
+
+
+def check_output_file(path: str, what: str) -> None:
+    """Before long work: an output file must not be a folder, and its folder must be writable."""
+    if os.path.isdir(path):
+        raise ValueError(f"{what}: {path} is a folder, not a file")
+    _writable_parent(os.path.dirname(os.path.abspath(path)), what)
+
+
+def check_output_dir(path: str, what: str) -> None:
+    """Before long work: an output folder must be a folder (or creatable) and writable."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"{what}: {path} exists and is not a folder")
+    _writable_parent(path, what)
+
+
+def params_from_args(a):
+    kw = {}
+    for name in ("loess_span", "max_dev", "max_dev_px", "inside_factor", "min_window_px"):
+        v = getattr(a, name, None)
+        if v is not None:
+            kw[name] = v
+    kw.update(param_overrides(a))
+    return params(**kw)
+
+
+def param_overrides(a) -> dict:
+    """The --param NAME=VALUE items as keyword arguments of clumpcore.params()."""
+    kw = {}
+    for item in getattr(a, "param", None) or []:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            raise ValueError(f"--param takes NAME=VALUE, got {item!r}")
+        try:
+            kw[name.strip()] = float(value)
+        except ValueError:
+            kw[name.strip()] = value.strip()   # corner_method
+    return kw
+
+
+def add_param_args(p):
+    g = p.add_argument_group("roundness parameters (defaults in clumpcore.params())")
+    g.add_argument("--loess-span", dest="loess_span", type=float)
+    g.add_argument("--min-window-px", dest="min_window_px", type=float)
+    g.add_argument("--max-dev", dest="max_dev", type=float)
+    g.add_argument("--max-dev-px", dest="max_dev_px", type=float)
+    g.add_argument("--inside-factor", dest="inside_factor", type=float)
+    g.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="any roundness parameter (README table), e.g. --param corner_softness=0; repeatable")
+
+
+def read_inputs(a, what: str):
+    """Grains of the command's paths; each skipped grain is reported on stderr."""
+    gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area, strict=getattr(a, "strict", False),
+                     split_merged=getattr(a, "split_merged", False), edge_margin=a.edge_margin, pattern=a.glob)
+    for src, lab, why in gs.skipped:
+        print(f"skipped {os.path.basename(src)}{'' if lab < 0 else f'#{lab}'}: {why}", file=sys.stderr)
+    for g in gs.merged:
+        print(f"flagged {g.key}: looks like {g.lobes} touching grains joined by a narrow neck "
+              "(measured as one; --split-merged cuts such grains apart)", file=sys.stderr)
+    if not gs.grains:
+        raise ValueError(f"no grain to {what} in the input (see the skipped lines above)")
+    return gs
+
+
+def image_args(p) -> None:
+    """The options of every command that reads grain images."""
+    p.add_argument("--edge-margin", dest="edge_margin", type=int, default=EDGE_MARGIN,
+                   help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
+    p.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")

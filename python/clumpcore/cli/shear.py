@@ -1,0 +1,84 @@
+"""``clumpcore shear`` and ``clumpcore study``: direct shear tests and the paper's study."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+from ..plots import (
+    plot_shear_curves,
+)
+from ..shear import DirectShear, ShearConfig, run_test
+from ..study import run_study, study_status
+from .common import check_output_dir
+
+
+def _shear_status(a) -> int:
+    """--status: where the test in --out stands (its newest checkpoint, read only); while
+    shearing or sheared, the curves so far in --out/status_curves.png."""
+    if a.resume:
+        raise ValueError("--status only reads the test: leave out --resume")
+    ds = DirectShear.resume(a.out, progress=False)
+    st = ds.status()
+    if ds.curves and ds.result is not None:
+        where = "provisional" if st["stage"] == "shearing" else "final"
+        path = os.path.join(a.out, "status_curves.png")
+        cfg = ds.cfg
+        plot_shear_curves(ds, path, label=f"{cfg.preset} {cfg.state}, scale {cfg.scale:g}: {where}, "
+                                          f"ux {st['shear']['ux_mm']:.2f} of {st['shear']['ux_target_mm']:.2f} mm",
+                          ux_max_mm=st["shear"]["ux_target_mm"])
+        st["picture"] = path
+    print(json.dumps(st, default=float))
+    return 0
+
+
+def cmd_shear(a) -> int:
+    """A direct shear test of a preset soil (or its continuation with --resume)."""
+    if a.status:
+        return _shear_status(a)
+    check_output_dir(a.out, "--out")
+    if a.resume:
+        ds = run_test(None, out=a.out, resume=True, threads=a.threads)
+    else:
+        if os.path.exists(os.path.join(a.out, "checkpoints")) and not a.force:
+            raise ValueError(f"{a.out} already holds a test: --resume it, or --force to start again")
+        if a.force and os.path.isdir(os.path.join(a.out, "checkpoints")):
+            shutil.rmtree(os.path.join(a.out, "checkpoints"))
+        kw = dict(preset=a.preset, state=a.state, scale=a.scale, sigma_kpa=a.sigma_kpa, inertial=a.inertial,
+                  seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads or 0)
+        for name in ("d_cut_mm", "safety", "wall_safety", "friction_shear", "friction_wall",
+                     "friction_side", "friction_consolidate", "samples", "vtk_every", "checkpoints",
+                     "prep_checkpoint_steps", "small_ar", "small_d50", "disc_rs"):
+            if getattr(a, name) is not None:
+                kw[name] = getattr(a, name)
+        cfg = ShearConfig(**kw)
+        os.makedirs(a.out, exist_ok=True)
+        ds = run_test(cfg, out=a.out, library=a.library)
+    r = ds.result
+    print(json.dumps({"out": a.out, "phi_p": round(r.phi_p, 2), "psi_p": round(r.psi_p, 2),
+                      "n": round(r.n_consolidated, 4), "height_mm": round(r.height_mm, 3), "N": r.N,
+                      "I": round(r.inertial_reached, 6), "wall_s": {k: round(v, 1) for k, v in r.wall_s.items()}}))
+    return 0
+
+
+def cmd_study(a) -> int:
+    """The paper's parametric studies (resumable)."""
+    if a.status:
+        if a.resume or a.report_only or a.only:
+            raise ValueError("--status only reads the study: leave out --resume, --report-only and --only")
+
+        print(json.dumps(study_status(a.out), default=float))
+        return 0
+    over = {}
+    for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm", "small_ar", "small_d50", "disc_rs"):
+        if getattr(a, name, None) is not None:
+            over[name] = getattr(a, name)
+    check_output_dir(a.out, "--out")
+    if a.report_only and not a.resume:
+        raise ValueError("--report-only works on an existing study: add --resume")
+    s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
+                  overrides=over, run_tests=not a.report_only, only=a.only)
+    print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
+                      "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
+                                    for q in ("n", "phi_p", "psi_p")} for k, v in s["soils"].items()}}))
+    return 0

@@ -1,0 +1,206 @@
+"""The source paper's parametric studies: direct shear on soils that differ only in roundness,
+in sphericity or in gradation (Table 1 of the paper), run as one resumable command.
+
+``run_study(out, scale=0.3, seeds=3)`` runs every (soil, seed) test in its own folder under
+``out/tests`` (each resumable from its checkpoints), keeps ``summary.csv`` / ``summary.json``
+current after every test, and at the end draws the paper's figures and writes ``report.md``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+import traceback
+
+import numpy as np
+
+from .. import dem
+from .._version import __version__
+from ..library.default import open_library_for
+from ..sampling import supply
+from ..shear import DirectShear, ShearConfig, make_shear_specimen, run_test
+from ..soils import PAPER_SOILS, SOIL_TABLE, check_preset, is_discs, preset
+from .figures import plot_study
+from .layout import PLAN_KEYS, finite, test_dir, write_json
+from .report import summarize, write_report, write_summary
+
+__all__ = ["run_study", "study_status"]
+
+
+def _row(soil: str, seed: int, res: dict, drawn: dict | None) -> dict:
+    ex = res.get("extra", {})
+    wall = res.get("wall_s", {})
+    row = {"soil": soil, "seed": seed, "status": "done", **SOIL_TABLE.get(soil, {}),
+           "N": res["N"], "n": res["n_consolidated"], "height_mm": res["height_mm"],
+           "phi_p": res["phi_p"], "psi_p": res["psi_p"], "phi_p_split": ex.get("phi_p_split_plane"),
+           "ux_peak_mm": res["ux_peak_mm"], "I": res["inertial_reached"],
+           "wall_s": float(sum(wall.values())) if wall else None}
+    if drawn:
+        row.update(drawn)
+    return {k: finite(v) for k, v in row.items()}
+
+
+def _drawn_stats(spec) -> dict:
+    """Number-mean R and S and the volume-weighted D50 of a drawn specimen."""
+    order = np.argsort(spec.d)
+    v = np.cumsum(spec.area[order])
+    return {"R_drawn": float(np.mean(spec.R)), "S_drawn": float(np.mean(spec.S)),
+            "D50_drawn": float(spec.d[order][np.searchsorted(v, 0.5 * v[-1])])}
+
+
+def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=None,
+              resume: bool = False, progress: bool | None = None, overrides: dict | None = None,
+              figures: bool = True, run_tests: bool = True, only=None) -> dict:
+    """Run the paper's soils (dense: friction 0 to consolidate, 0.5 to shear; 100 kPa), every
+    soil for seed 0 first, then seed 1, ..., so a partial study already covers every soil.
+
+    ``library``: a path, or None for the default library (built once and extended for these
+    soils, see ``library.open_default_library``). ``overrides``: ShearConfig fields applied to
+    every test. ``resume``: continue a study in ``out`` (finished tests are read back, started
+    ones continue from their checkpoints); without it, a folder that already holds a study is
+    refused. ``run_tests=False`` (with ``resume``) runs nothing: the summary, figures and report
+    of the tests finished so far, the others listed as not run. ``only``: soils of the plan whose
+    tests this run may start or continue (the cheap ones first, say); the plan, summary, figures
+    and report still cover every soil, the others' unfinished tests listed as not run. A test that fails (a named SimulationError or ValueError) is recorded with its
+    reason and the study goes on; a resumed study retries it. Returns the summary."""
+    soils = list(PAPER_SOILS if soils is None else soils)
+    for s in soils:
+        check_preset(s)
+    if int(seeds) < 1:
+        raise ValueError(f"seeds must be >= 1, got {seeds}")
+    overrides = dict(overrides or {})
+    bad = set(overrides) - {f for f in ShearConfig.__dataclass_fields__} | ({"preset", "seed"} & set(overrides))
+    if bad:
+        raise ValueError(f"not a per-study test setting: {', '.join(sorted(bad))}")
+    plan = {"scale": float(scale), "seeds": int(seeds), "soils": soils, "overrides": overrides}
+    if only is not None:
+        only = list(only)
+        if not only or set(only) - set(soils):
+            raise ValueError(f"only: {', '.join(sorted(set(only) - set(soils))) or 'no soil'} given; "
+                             f"choose among the study's soils ({', '.join(soils)})")
+    ShearConfig(scale=scale, **overrides)            # every setting checked before anything runs
+    os.makedirs(out, exist_ok=True)
+    plan_path = os.path.join(out, "plan.json")
+    if os.path.exists(plan_path):
+        with open(plan_path) as f:
+            old = json.load(f)
+        if not resume:
+            raise ValueError(f"{out} already holds a study: --resume it, or choose another folder")
+        if {k: old.get(k) for k in PLAN_KEYS} != plan:
+            raise ValueError(f"{out} holds a study with other settings ({ {k: old.get(k) for k in PLAN_KEYS} }); "
+                             "resume it with those, or choose another folder")
+    write_json(plan_path, plan | {"version": __version__})
+
+    lib, own = open_library_for(soils, library, progress)
+    rows = []
+    t0 = time.time()
+    try:
+        supply_rep = _supply(lib, soils) if lib is not None else {}
+        write_json(os.path.join(out, "supply.json"), supply_rep)
+        jobs = [(soil, seed) for seed in range(int(seeds)) for soil in soils]
+        to_run = set(soils if only is None else only) if run_tests else set()
+        for i, (soil, seed) in enumerate(jobs):
+            d = test_dir(out, soil, seed)
+            cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=seed, **overrides)
+            spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
+            drawn = _drawn_stats(spec)
+            res_path = os.path.join(d, "results.json")
+            if os.path.exists(res_path):
+                with open(res_path) as f:
+                    rows.append(_row(soil, seed, json.load(f), drawn))
+                continue
+            if soil not in to_run:
+                rows.append({"soil": soil, "seed": seed, "status": "not run", **SOIL_TABLE.get(soil, {}), **drawn})
+                continue
+            _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scale})")
+            os.makedirs(d, exist_ok=True)
+            err_path = os.path.join(d, "error.json")
+            try:
+                if os.path.isdir(os.path.join(d, "checkpoints")):
+                    run_test(None, out=d, resume=True, progress=progress)
+                else:
+                    run_test(cfg, out=d, library=None if is_discs(soil) else lib, progress=progress,
+                             specimen=(spec, psd))
+                if os.path.exists(err_path):
+                    os.unlink(err_path)
+                with open(res_path) as f:
+                    rows.append(_row(soil, seed, json.load(f), drawn))
+                r = rows[-1]
+                _say(progress, f"    done in {(r['wall_s'] or 0) / 60:.1f} min: N {r['N']}, n {r['n']:.3f}, "
+                               f"phi_p {r['phi_p']:.1f}, psi_p {r['psi_p']:.1f}")
+            except (dem.SimulationError, ValueError) as e:
+                write_json(err_path, {"error": f"{type(e).__name__}: {e}",
+                                       "traceback": traceback.format_exc()})
+                rows.append({"soil": soil, "seed": seed, "status": f"failed: {e}", **SOIL_TABLE.get(soil, {}),
+                             **drawn})
+                _say(progress, f"    failed: {e}")
+            summary = summarize(rows, plan)
+            write_summary(out, summary)
+        summary = summarize(rows, plan)
+        summary["study_wall_s_this_run"] = time.time() - t0
+        write_summary(out, summary)
+        if figures:
+            plot_study(out, summary, lib)
+        write_report(out, summary, supply_rep)
+    finally:
+        if own:
+            lib.close()
+    return summary
+
+
+def study_status(out: str) -> dict:
+    """Where the study in ``out`` stands, read from its folder without running or rewriting
+    anything: each planned test (in the order the study runs them) done (φp, ψp, n, wall time),
+    failed (its error), under way (its stage from its newest checkpoint and, while shearing, how
+    far it has come and the provisional φp and ψp: ``DirectShear.status``) or not started."""
+    plan_path = os.path.join(out, "plan.json")
+    if not os.path.exists(plan_path):
+        raise ValueError(f"{out}: no study here (no plan.json)")
+    with open(plan_path) as f:
+        plan = json.load(f)
+    tests = []
+    for seed in range(int(plan["seeds"])):
+        for soil in plan["soils"]:
+            d = test_dir(out, soil, seed)
+            row = {"soil": soil, "seed": seed}
+            if os.path.exists(os.path.join(d, "results.json")):
+                with open(os.path.join(d, "results.json")) as f:
+                    res = json.load(f)
+                row.update(state="done", phi_p=res["phi_p"], psi_p=res["psi_p"], n=res["n_consolidated"],
+                           N=res["N"], wall_s=round(sum(res["wall_s"].values()), 1), version=res.get("version"))
+            elif os.path.exists(os.path.join(d, "error.json")):
+                with open(os.path.join(d, "error.json")) as f:
+                    row.update(state="failed", error=json.load(f).get("error"))
+            elif os.path.isdir(os.path.join(d, "checkpoints")) and os.listdir(os.path.join(d, "checkpoints")):
+                st = DirectShear.resume(d, progress=False).status()
+                row.update(state="under way", stage=st["stage"], steps_done=st["steps_done"],
+                           wall_s=round(sum(st["wall_s"].values()), 1))
+                if "shear" in st:
+                    row.update(ux_mm=st["shear"]["ux_mm"], ux_target_mm=st["shear"]["ux_target_mm"],
+                               wall_s_left=st["shear"].get("wall_s_left"))
+                if st.get("provisional"):
+                    row.update(provisional_phi_p=st["provisional"]["phi_p"],
+                               provisional_psi_p=st["provisional"]["psi_p"],
+                               still_rising=st["provisional"]["still_rising"])
+            else:
+                row["state"] = "not started"
+            tests.append(row)
+    count = {k: sum(t["state"] == k for t in tests) for k in ("done", "failed", "under way", "not started")}
+    return {"out": out, "plan": {k: plan.get(k) for k in PLAN_KEYS}, "version": plan.get("version"),
+            "tests": tests, "tests_total": len(tests), **{k.replace(" ", "_"): v for k, v in count.items()},
+            "wall_s_done": round(sum(t["wall_s"] for t in tests if t["state"] == "done"), 1)}
+
+
+def _say(progress, msg: str) -> None:
+    if progress is not False:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def _supply(lib, soils) -> dict:
+    out = {}
+    for s in soils:
+        _, shape, _ = preset(s)
+        if shape is not None:
+            out[s] = supply(lib.counts(), shape)
+    return out
