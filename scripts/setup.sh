@@ -27,7 +27,7 @@ PY=${PYTHON:-python3}
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q "scikit-build-core>=0.8" "pybind11>=2.11" cmake ninja \
   numpy opencv-python-headless h5py tqdm matplotlib
-[ $want_tests = 1 ] && .venv/bin/python -m pip install -q pytest hypothesis scipy meshio "dask[distributed]"
+[ $want_tests = 1 ] && .venv/bin/python -m pip install -q pytest hypothesis scipy meshio "dask[distributed]" "pybind11-stubgen==3.0.0"
 # build once into build/py (kept between runs, so rebuilds are incremental)
 .venv/bin/python -m pip install -q --no-build-isolation --no-deps \
   -Cbuild-dir=build/py -Ccmake.define.CLUMPCORE_BUILD_TESTS=$([ $want_tests = 1 ] && echo ON || echo OFF) .

@@ -25,6 +25,7 @@ def packed(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_reports_the_state_an_uninterrupted_run_reaches(packed, tmp_path):
     out = tmp_path / "step.json"
     pkg_parent = str(Path(clumpcore.__file__).resolve().parents[1])

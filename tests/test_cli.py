@@ -1,4 +1,5 @@
 import csv
+import pytest
 
 import numpy as np
 import cv2
@@ -24,6 +25,7 @@ def test_user_error_is_one_line(tmp_path, capsys):
     assert rc == 2 and "error" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_demo(tmp_path):
     assert cli.main(["demo", "--out", str(tmp_path), "--synthetic", "150", "--shear-scale", "0.15",
                      "--shear-fraction", "0.01"]) == 0

@@ -173,6 +173,7 @@ def test_same_hash_on_one_and_two_threads():
     assert hashes[0] == hashes[1] == hashes[2]
 
 
+@pytest.mark.slow
 def test_rain_scene_packs_and_its_walls_carry_its_weight():
     sc = dem.rain_scene(30, 8, seed=2)
     w = sc.world

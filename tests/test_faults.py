@@ -193,6 +193,7 @@ def test_a_full_disk_is_an_oserror_and_the_old_file_survives(lib_path, tmp_path,
     assert not [n for n in os.listdir(tmp_path) if n.startswith(".tmp-")]
 
 
+@pytest.mark.slow
 def test_a_real_full_filesystem(tmp_path):
     """The library build on a 900 KB tmpfs: parts fit, the library does not (root only)."""
     mnt = _tmpfs(tmp_path / "small", "size=860k", "a small filesystem")
@@ -342,6 +343,7 @@ def grain_folder(tmp_path_factory):
     return d
 
 
+@pytest.mark.slow
 def test_cli_skips_unreadable_files_in_a_folder_and_strict_stops(grain_folder):
     code, out, err = _cli("measure", grain_folder)
     assert code == 0, err
@@ -354,6 +356,7 @@ def test_cli_skips_unreadable_files_in_a_folder_and_strict_stops(grain_folder):
     _one_line_error(code, err, "blank.png")
 
 
+@pytest.mark.slow
 def test_cli_checks_outputs_before_the_work(grain_folder, tmp_path):
     code, _, err = _cli("measure", grain_folder / "good.png", "--csv", tmp_path)
     _one_line_error(code, err, "is a folder, not a file")
@@ -367,6 +370,7 @@ def test_cli_checks_outputs_before_the_work(grain_folder, tmp_path):
     _one_line_error(code, err, "cannot be created")
 
 
+@pytest.mark.slow
 def test_cli_on_a_read_only_filesystem(grain_folder, tmp_path):
     mnt = _tmpfs(tmp_path / "ro", "ro,size=64k", "a read-only filesystem")
     try:
@@ -380,6 +384,7 @@ def test_cli_on_a_read_only_filesystem(grain_folder, tmp_path):
         subprocess.run(["umount", str(mnt)])
 
 
+@pytest.mark.slow
 def test_cli_names_bad_parameters(tmp_path):
     code, _, err = _cli("specimen", "--preset", "IB", "--out", tmp_path / "s.h5")
     _one_line_error(code, err, "needs a library")
@@ -389,7 +394,7 @@ def test_cli_names_bad_parameters(tmp_path):
                         "--out", tmp_path / "s.h5")
     _one_line_error(code, err, "holds no particle")
     code, _, err = _cli("library", "build", tmp_path / "l.h5", "--synthetic", "-3")
-    _one_line_error(code, err, "synthetic must be a whole number >= 0, got -3")
+    _one_line_error(code, err, "--synthetic (random synthetic grains) must be >= 0, got -3")
     assert not os.path.exists(tmp_path / "l.h5")
 
 
@@ -411,6 +416,7 @@ def test_cli_measure_never_prints_invalid_json(tmp_path):
         _one_line_error(code, err, "could be measured")
 
 
+@pytest.mark.slow
 def test_ctrl_c_exits_130_quietly(tmp_path):
     import signal
     import time
@@ -559,6 +565,7 @@ def test_clumps_stopped_by_the_circle_cap_are_flagged_and_kept_out_of_libraries(
     assert any("circle cap" in r[2] and "spiral.png" in r[0] for r in rej), rej
 
 
+@pytest.mark.slow
 def test_touching_grains_are_flagged_and_can_be_split(tmp_path):
     import cv2
 

@@ -4,6 +4,7 @@ import pytest
 from clumpcore import _core, synthetic
 
 
+@pytest.mark.slow
 def test_polygon_moments_match_fine_raster():
     shp = synthetic.rounded_polygon(3, 1.0, 0.2, angle=0.4)
     poly = shp.outline(4000)

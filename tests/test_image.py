@@ -112,7 +112,7 @@ def test_unreadable_and_missing_files(tmp_path):
 
 def test_real_data_counts(grains_dir):
     # 217 components of >= 2000 px, as the data's NOTICE states; 48 of them lie against the
-    # mask's frame (cut) and are refused since 0.6.0 (tests/test_real_images.py)
+    # mask's frame (cut) and are refused since 0.6.0 (tests/test_image_real.py)
     mask = cv2.imread(str(grains_dir / "barton_creek_mask.png"), cv2.IMREAD_UNCHANGED) == 1
     assert len(cc.grains_from_mask(mask, min_area=2000, connectivity=4, edge_margin=1)) == 217
     assert len(cc.read_grains(grains_dir / "barton_creek_mask.png", min_area=2000)) == 217 - 48

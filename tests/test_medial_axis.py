@@ -127,6 +127,7 @@ def _hard_polygons():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(_hard_polygons()))
 def test_bnb_and_segment_voronoi_agree(name):
     poly = _hard_polygons()[name]
@@ -146,6 +147,7 @@ def test_mic_method_is_checked():
 
 @pytest.mark.parametrize("name", ["pixel rounded rectangle", "pixel disc", "pixel 6-gon", "L shape", "comb",
                                   "5000 vertices", "star 12"])
+@pytest.mark.slow
 def test_sampled_medial_axis_follows_the_exact_one(name):
     """The clump generator's medial axis (Voronoi diagram of boundary samples): vertices inside
     with their exact clearance, and the best of them within a sample spacing of the exact

@@ -72,6 +72,7 @@ def test_rounded_polygons_R_at_60px(shape, ang):
     assert m.R == pytest.approx(shape.R, abs=0.06)
 
 
+@pytest.mark.slow
 def test_R_converges_with_resolution():
     # Zheng & Hryciw's chord method converges on sharp corners (R = 0.091) as resolution grows
     shp = sy.rounded_polygon(8, 1.0, 0.1)
@@ -81,6 +82,7 @@ def test_R_converges_with_resolution():
     assert err[1] < 0.02
 
 
+@pytest.mark.slow
 def test_curvature_method_bias_on_sharp_corners_is_bounded():
     # corners that turn 45 degrees over an arc shorter than the curvature window were fitted
     # over part of their flats, too wide: +0.030..+0.041 at 300 and 1000 px without the rounded
@@ -375,6 +377,7 @@ def test_phase_averaging_keeps_exact_answers():
         cc.measure(g, phases=0)
 
 
+@pytest.mark.slow
 def test_sphericity_of_near_tied_rectangles_favours_the_minimum():
     """Stretched rounded triangles (bench/bench_ties.py): where the second-best rectangle is
     0.8-1.2 % larger the minimum wins (measured error <= 0.001); where the two are within

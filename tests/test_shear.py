@@ -139,6 +139,7 @@ def test_frictionless_discs_are_weaker(sheared):
     assert rows.shape[0] == len(sheared["frictional"].curves["ux_mm"])
 
 
+@pytest.mark.slow
 def test_a_killed_shear_resumes_bit_identically(consolidated, tmp_path):
     # uninterrupted
     ref = load(consolidated)
@@ -350,6 +351,7 @@ def test_cli_shear_runs_and_resumes(tmp_path, capsys):
     assert rc == 2 and "normal stress" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_cli_stop_by_sigterm_and_resume_on_other_threads(tmp_path, capsys):
     from conftest import sigterm_when
 
@@ -412,6 +414,7 @@ def test_simplified_specimen_options(tmp_path):
         lib.close()
 
 
+@pytest.mark.slow
 def test_cli_status_reads_a_running_test_without_touching_it(tmp_path, capsys):
     # a shear stopped half-way: --status gives the stage, the steps and the provisional peak,
     # which must be the peak of the uninterrupted run's curve cut at the same sample; the

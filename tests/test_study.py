@@ -168,6 +168,7 @@ def _read(path):
         return f.read()
 
 
+@pytest.mark.slow
 def test_study_runs_resumes_and_refuses_other_settings(tmp_path):
     out = str(tmp_path / "study")
     s = study.run_study(out, scale=0.12, seeds=2, soils=["GB"], overrides=FAST, progress=False)
@@ -241,6 +242,7 @@ def test_cli_reports_supply_and_extends(small_library, tmp_path, capsys):
         assert len(b) == len(a) + got["IIA_0.32"]["clumps_added"]
 
 
+@pytest.mark.slow
 def test_study_status_reads_done_running_and_planned_tests(tmp_path, capsys):
     # seed 0 finished, seed 1 stopped half-way through its shear, seed 2 not started: --status
     # names each, reads the finished results and the stopped test's checkpoint, and runs nothing
@@ -272,6 +274,7 @@ def test_study_status_reads_done_running_and_planned_tests(tmp_path, capsys):
     assert "no study here" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_study_runs_only_the_soils_asked_for_and_keeps_the_plan(small_library, tmp_path, capsys):
     # `only` starts or continues the named soils' tests; the plan, summary and report keep every soil
     import warnings

@@ -60,22 +60,16 @@ void export_clump(pyb::module_& m) {
         d["circles"] = circ;
         d["is_corner"] = corner;
         d["n_corner"] = c.n_corner;
-        d["grain_area"] = c.grain_area;
-        d["clump_area"] = c.clump_area;
-        d["ar"] = c.ar;
-        d["polar"] = c.polar;
+        const std::pair<const char*, double> scalars[] = {
+            {"grain_area", c.grain_area}, {"clump_area", c.clump_area}, {"ar", c.ar}, {"polar", c.polar},
+            {"hausdorff", c.hausdorff}, {"mean_dev", c.mean_dev}, {"protrusion", c.protrusion},
+            {"scale", c.scale}, {"angle", c.angle}, {"R", c.R}, {"S", c.S}};
+        for (const auto& [name, value] : scalars) d[name] = value;
         d["offset"] = pyb::make_tuple(c.offset.x(), c.offset.y());
-        d["hausdorff"] = c.hausdorff;
-        d["mean_dev"] = c.mean_dev;
-        d["protrusion"] = c.protrusion;
-        d["scale"] = c.scale;
-        d["angle"] = c.angle;
         d["origin"] = pyb::make_tuple(c.origin.x(), c.origin.y());
-        d["R"] = c.R;
-        d["S"] = c.S;
         return d;
       },
-      pyb::arg("outline"), pyb::arg("params") = ClumpParams{}, pyb::arg("roundness") = RoundnessParams{});
+      pyb::arg("outline"), pyb::arg_v("params", ClumpParams{}, "ClumpParams()"), pyb::arg_v("roundness", RoundnessParams{}, "RoundnessParams()"));
 }
 
 }  // namespace clumpcore::py

@@ -106,7 +106,7 @@ void bind_material(pyb::module_& m) {
 // bodies, walls, servos, materials and the parameters of a World
 void bind_world_scene(WorldClass& c) {
   c
-    .def(pyb::init<const dem::Params&>(), pyb::arg("params") = dem::Params{})
+    .def(pyb::init<const dem::Params&>(), pyb::arg_v("params", dem::Params{}, "DemParams()"))
     .def_property(
         "params", [](const World& w) { return w.params(); },
         [](World& w, const dem::Params& p) {

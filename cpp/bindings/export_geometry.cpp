@@ -11,6 +11,16 @@ namespace clumpcore::py {
 
 void export_geometry(pyb::module_& m) {
   using U8 = pyb::array_t<std::uint8_t, pyb::array::c_style | pyb::array::forcecast>;
+  // registered first, so that the signatures of the functions returning one name the Python type
+  pyb::class_<Circle>(m, "Circle")
+      .def_property_readonly("x", [](const Circle& c) { return c.c.x(); })
+      .def_property_readonly("y", [](const Circle& c) { return c.c.y(); })
+      .def_readonly("r", &Circle::r)
+      .def("__iter__", [](const Circle& c) { return pyb::iter(to_tuple(c)); })
+      .def("__repr__", [](const Circle& c) {
+        return "Circle(x=" + std::to_string(c.c.x()) + ", y=" + std::to_string(c.c.y()) +
+               ", r=" + std::to_string(c.r) + ")";
+      });
   m.def(
       "trace_outline",
       [](const U8& mask, double tolerance) {
@@ -120,15 +130,6 @@ void export_geometry(pyb::module_& m) {
   });
   m.def("point_in_polygon",
         [](const Array& a, double x, double y) { return point_in_polygon(to_polygon(a), Vec2(x, y)); });
-  pyb::class_<Circle>(m, "Circle")
-      .def_property_readonly("x", [](const Circle& c) { return c.c.x(); })
-      .def_property_readonly("y", [](const Circle& c) { return c.c.y(); })
-      .def_readonly("r", &Circle::r)
-      .def("__iter__", [](const Circle& c) { return pyb::iter(to_tuple(c)); })
-      .def("__repr__", [](const Circle& c) {
-        return "Circle(x=" + std::to_string(c.c.x()) + ", y=" + std::to_string(c.c.y()) +
-               ", r=" + std::to_string(c.r) + ")";
-      });
 }
 
 }  // namespace clumpcore::py

@@ -103,7 +103,7 @@ void export_shape(pyb::module_& m) {
         }
         return to_dict(r);
       },
-      pyb::arg("outline"), pyb::arg("params") = RoundnessParams{});
+      pyb::arg("outline"), pyb::arg_v("params", RoundnessParams{}, "RoundnessParams()"));
   m.def("thread_limit", &thread_limit, "Most threads one call may ask for (8 per core, at least 64).");
   m.def(
       "measure_batch",
@@ -123,7 +123,7 @@ void export_shape(pyb::module_& m) {
         }
         return out;
       },
-      pyb::arg("outlines"), pyb::arg("params") = RoundnessParams{}, pyb::arg("threads") = 0,
+      pyb::arg("outlines"), pyb::arg_v("params", RoundnessParams{}, "RoundnessParams()"), pyb::arg("threads") = 0,
       "Measure many outlines on `threads` threads (0: all). Failed items are error strings.");
   m.def("curvature_closed", [](const Array& a, int half) { return curvature_closed(to_polygon(a), half); },
         pyb::arg("points"), pyb::arg("half"));

@@ -18,7 +18,8 @@ import math
 import re
 from dataclasses import MISSING, dataclass
 
-__all__ = ["Spec", "setting", "specs", "check", "check_value", "add_options", "given", "table", "Interval"]
+__all__ = ["Spec", "setting", "specs", "check", "check_value", "add_options", "validate", "arguments", "given",
+           "table", "Interval"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,11 @@ class Spec:
     cli: bool = True           # offered on the command line
     flag: str = ""             # the option's spelling (default --name-with-dashes)
     metavar: tuple | str | None = None
+    positional: bool = False   # a positional argument of the command line
+    nargs: str | None = None   # "+", "*" or "?" (lists of values)
+    repeat: bool = False       # an option given several times (a list)
+    required: bool = False     # an option that must be given
+    const: object = None       # the value of a bare option that takes an optional value (nargs "?")
 
     @property
     def what(self) -> str:
@@ -88,14 +94,17 @@ class Spec:
 
 
 def setting(default, help: str, *, unit: str = "", range: str | None = None, choices=(), none: str = "",
-            type: type | None = None, length: int = 0, cli: bool = True, flag: str = "", metavar=None):
+            type: type | None = None, length: int = 0, cli: bool = True, flag: str = "", metavar=None,
+            positional: bool = False, nargs: str | None = None, repeat: bool = False, required: bool = False,
+            const=None):
     """A dataclass field declared with its metadata (see ``Spec``)."""
     if type is None:
         sample = default[0] if isinstance(default, tuple) and default else default
         type = int if isinstance(sample, bool) is False and isinstance(sample, int) else \
             bool if isinstance(sample, bool) else str if isinstance(sample, str) else float
     spec = Spec(help=help, unit=unit, range=Interval.parse(range) if range else None, choices=tuple(choices),
-                none=none, type=type, length=length, cli=cli, flag=flag, metavar=metavar)
+                none=none, type=type, length=length, cli=cli, flag=flag, metavar=metavar, positional=positional,
+                nargs=nargs, repeat=repeat, required=required, const=const)
     if isinstance(default, (list, dict)):
         return dataclasses.field(default_factory=lambda: default, metadata={"setting": spec})
     return dataclasses.field(default=default, metadata={"setting": spec})
@@ -121,6 +130,11 @@ def check_value(name: str, spec: Spec, v):
         if spec.none:
             return None
         _fail(name, spec, v, "given")
+    if spec.nargs in ("+", "*") or spec.repeat:
+        if not isinstance(v, (tuple, list)) or (spec.nargs == "+" and not v):
+            _fail(name, spec, v, "a list of values")
+        one = dataclasses.replace(spec, nargs=None, repeat=False)
+        return [check_value(name, one, x) for x in v]
     if spec.length:
         if not isinstance(v, (tuple, list)) or len(v) != spec.length:
             _fail(name, spec, v, f"{spec.length} values")
@@ -163,35 +177,99 @@ def _flag(name: str, spec: Spec) -> str:
     return spec.flag or "--" + name.replace("_", "-")
 
 
-def add_options(parser, cls, names=None, exclude=(), defaults: bool = False, group: str | None = None) -> list:
-    """Options of ``cls``'s settings (``names``: those, in that order; else every one offered
-    on the command line, less ``exclude``). ``defaults``: the option defaults to the setting's
-    default; otherwise to None, so that ``given`` returns only what was typed (a resumed run
-    keeps its own settings). The help always states the default. Returns the names added."""
+def add_options(parser, cls, names=None, exclude=(), defaults: bool = True, group: str | None = None) -> list:
+    """Arguments of ``cls``'s settings (``names``: those, in that order; else every one offered
+    on the command line, less ``exclude``). ``defaults``: an option defaults to the setting's
+    default; False: to None, so that ``given`` returns only what was typed (a resumed run keeps
+    its own settings). The help always states the default. Each argparse action carries its
+    ``spec``; ``validate`` checks the parsed values against them. Returns the names added."""
     sp = specs(cls)
     chosen = list(names) if names is not None else [n for n, (s, _) in sp.items() if s.cli and n not in exclude]
     target = parser.add_argument_group(group) if group else parser
     for n in chosen:
         s, d = sp[n]
-        kw = dict(dest=n, help=_help(s, d))
-        if s.type is bool:
-            kw.update(action="store_true", default=d if defaults else None)
-        else:
-            kw.update(type=s.type, default=d if defaults else None)
+        kw = dict(help=_help(s, d))
+        if s.positional:
+            kw.update(type=s.type)
+            if s.nargs:
+                kw["nargs"] = s.nargs
+            if s.nargs in ("?", "*"):
+                kw["default"] = d
             if s.choices:
                 kw["choices"] = list(s.choices)
-            if s.length:
-                kw["nargs"] = s.length
-            if s.metavar is not None:
-                kw["metavar"] = s.metavar
-        target.add_argument(_flag(n, s), **kw)
+            action = target.add_argument(n, **kw)
+        else:
+            kw["dest"] = n
+            if s.type is bool:
+                kw.update(action="store_true", default=d if defaults else None)
+            else:
+                kw.update(type=s.type, default=d if defaults else None)
+                if s.choices:
+                    kw["choices"] = list(s.choices)
+                if s.length:
+                    kw["nargs"] = s.length
+                elif s.nargs:
+                    kw["nargs"] = s.nargs
+                    if s.const is not None:
+                        kw["const"] = s.const
+                if s.repeat:
+                    kw["action"] = "append"
+                if s.metavar is not None:
+                    kw["metavar"] = s.metavar
+                if s.required:
+                    kw["required"] = True
+                    kw.pop("default")
+            action = target.add_argument(_flag(n, s), **kw)
+        action.spec = s
     return chosen
+
+
+def validate(args: argparse.Namespace, parser) -> None:
+    """Check every parsed value (None: not given) against its declaration: a ValueError naming
+    the option, before any work starts."""
+    for action in _actions(parser, args):
+        s = getattr(action, "spec", None)
+        v = getattr(args, action.dest, None)
+        if s is not None and v is not None:
+            check_value(action.option_strings[0] if action.option_strings else action.dest, s,
+                        tuple(v) if s.length else v)
+
+
+def _actions(parser, args) -> list:
+    """The actions of ``parser`` and of the subcommands ``args`` chose."""
+    out = []
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            chosen = getattr(args, a.dest, None)
+            if chosen in a.choices:
+                out += _actions(a.choices[chosen], args)
+        else:
+            out.append(a)
+    return out
+
+
+def arguments(parser) -> list:
+    """Every argument of ``parser`` and its subcommands, as (command path, action)."""
+    out = []
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for name, sub in a.choices.items():
+                out += [((name,) + path, act) for path, act in arguments(sub)]
+        elif not isinstance(a, argparse._HelpAction):
+            out.append(((), a))
+    return out
 
 
 def _help(s: Spec, default) -> str:
     d = s.describe()
-    shown = "unset" if default is None else (" x ".join(f"{v:g}" for v in default) if isinstance(default, tuple)
-                                             else f"{default:g}" if isinstance(default, float) else str(default))
+    if s.required or (s.positional and s.nargs not in ("?", "*")):
+        return (s.help + (f" ({d})" if d else "")).replace("%", "%%")
+    if default is None:
+        shown = "unset"
+    elif isinstance(default, (tuple, list)):
+        shown = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default) or "none"
+    else:
+        shown = f"{default:g}" if isinstance(default, float) else str(default)
     return f"{s.help} ({d + '; ' if d else ''}default {shown})".replace("%", "%%")
 
 
@@ -199,7 +277,7 @@ def given(args: argparse.Namespace, cls, names=None) -> dict:
     """The settings of ``cls`` that were typed on the command line (options left None are not)."""
     sp = specs(cls)
     out = {}
-    for n in (names if names is not None else sp):
+    for n in (names if names is not None else [k for k, (s, _) in sp.items() if s.cli]):
         v = getattr(args, n, None)
         if v is not None and not (sp[n][0].type is bool and v is False and sp[n][1] is not True):
             out[n] = tuple(v) if sp[n][0].length else v
@@ -213,6 +291,6 @@ def table(cls, names=None) -> str:
         if names is not None and n not in names:
             continue
         shown = "unset" if d is None else d
-        opt = f"`{_flag(n, s)}`" if s.cli else "(API)"
+        opt = f"`{n.upper()}`" if s.positional else f"`{_flag(n, s)}`" if s.cli else "(API)"
         rows.append(f"| `{n}` | {opt} | {shown} | {s.describe()} | {s.help} |")
     return "\n".join(rows)

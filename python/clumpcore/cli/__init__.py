@@ -1,10 +1,12 @@
 """Command line: ``clumpcore measure | clump | library | specimen | shear | study | export | demo``.
 User errors print one line, never a traceback. One module per command (``grains``: measure and
-clump), ``parser`` builds the options, ``common`` holds what they share."""
+clump), ``options`` declares every argument, ``parser`` builds them, ``common`` holds what the
+commands share."""
 from __future__ import annotations
 
 import sys
 
+from ..settings import validate
 from ..shear import TestStopped
 from .parser import build_parser
 
@@ -12,8 +14,10 @@ __all__ = ["main", "build_parser"]
 
 
 def main(argv=None) -> int:
-    a = build_parser().parse_args(argv)
+    parser = build_parser()
+    a = parser.parse_args(argv)
     try:
+        validate(a, parser)      # every value against its declaration, before any work
         return a.func(a)
     except (ValueError, OSError, RuntimeError, KeyError, OverflowError) as e:
         # OSError covers missing, unwritable and full outputs (PermissionError, IsADirectoryError,

@@ -8,7 +8,7 @@ import re
 import sys
 
 from .._io import atomic_output
-from ..image import EDGE_MARGIN, read_grains
+from ..image import read_grains
 from ..shape import params
 
 
@@ -79,17 +79,6 @@ def param_overrides(a) -> dict:
     return kw
 
 
-def add_param_args(p):
-    g = p.add_argument_group("roundness parameters (defaults in clumpcore.params())")
-    g.add_argument("--loess-span", dest="loess_span", type=float)
-    g.add_argument("--min-window-px", dest="min_window_px", type=float)
-    g.add_argument("--max-dev", dest="max_dev", type=float)
-    g.add_argument("--max-dev-px", dest="max_dev_px", type=float)
-    g.add_argument("--inside-factor", dest="inside_factor", type=float)
-    g.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="any roundness parameter (README table), e.g. --param corner_softness=0; repeatable")
-
-
 def read_inputs(a, what: str):
     """Grains of the command's paths; each skipped grain is reported on stderr."""
     gs = read_grains(a.paths, kind=a.kind, min_area=a.min_area, strict=getattr(a, "strict", False),
@@ -102,10 +91,3 @@ def read_inputs(a, what: str):
     if not gs.grains:
         raise ValueError(f"no grain to {what} in the input (see the skipped lines above)")
     return gs
-
-
-def image_args(p) -> None:
-    """The options of every command that reads grain images."""
-    p.add_argument("--edge-margin", dest="edge_margin", type=int, default=EDGE_MARGIN,
-                   help="px of clearance a grain needs from the image edge or a mask's frame (nearer: cut, skipped)")
-    p.add_argument("--glob", help="in folders, read only files matching this pattern, e.g. '*_mask.tif'")

@@ -16,8 +16,6 @@ from ..shear import DirectShear
 from ..specimen import Specimen
 from .common import check_output_dir
 
-EXPORT_FORMATS = ("lammps", "yade", "liggghts", "pfc", "csv", "json", "vtk")
-
 
 def _export_source(path: str):
     """('scene', World) for a checkpoint, ('specimen', Specimen) or ('library', ClumpLibrary)."""

@@ -8,9 +8,11 @@ import shutil
 from ..plots import (
     plot_shear_curves,
 )
+from ..settings import given
 from ..shear import DirectShear, ShearConfig, run_test
 from ..study import run_study, study_status
 from .common import check_output_dir
+from .options import STUDY_OWN
 
 
 def _shear_status(a) -> int:
@@ -44,14 +46,7 @@ def cmd_shear(a) -> int:
             raise ValueError(f"{a.out} already holds a test: --resume it, or --force to start again")
         if a.force and os.path.isdir(os.path.join(a.out, "checkpoints")):
             shutil.rmtree(os.path.join(a.out, "checkpoints"))
-        kw = dict(preset=a.preset, state=a.state, scale=a.scale, sigma_kpa=a.sigma_kpa, inertial=a.inertial,
-                  seed=a.seed, mass_floor=a.mass_floor, shear_fraction=a.shear_fraction, threads=a.threads or 0)
-        for name in ("d_cut_mm", "safety", "wall_safety", "friction_shear", "friction_wall",
-                     "friction_side", "friction_consolidate", "samples", "vtk_every", "checkpoints",
-                     "prep_checkpoint_steps", "small_ar", "small_d50", "disc_rs"):
-            if getattr(a, name) is not None:
-                kw[name] = getattr(a, name)
-        cfg = ShearConfig(**kw)
+        cfg = ShearConfig(preset=a.preset, **given(a, ShearConfig))
         os.makedirs(a.out, exist_ok=True)
         ds = run_test(cfg, out=a.out, library=a.library)
     r = ds.result
@@ -69,10 +64,7 @@ def cmd_study(a) -> int:
 
         print(json.dumps(study_status(a.out), default=float))
         return 0
-    over = {}
-    for name in ("inertial", "mass_floor", "threads", "safety", "d_cut_mm", "small_ar", "small_d50", "disc_rs"):
-        if getattr(a, name, None) is not None:
-            over[name] = getattr(a, name)
+    over = {k: v for k, v in given(a, ShearConfig).items() if k not in STUDY_OWN}
     check_output_dir(a.out, "--out")
     if a.report_only and not a.resume:
         raise ValueError("--report-only works on an existing study: add --resume")

@@ -112,6 +112,7 @@ def test_bad_from_grains_input(two_class_image, tmp_path, capsys):
     assert "--from-grains" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_real_masks_to_a_specimen(grains_dir, tmp_path, capsys):
     """The torrey pines beach mask at a stated 0.01 mm per pixel (grains of 0.16-1.2 mm)."""
     from concurrent.futures import ThreadPoolExecutor
@@ -137,6 +138,7 @@ def test_real_masks_to_a_specimen(grains_dir, tmp_path, capsys):
     assert abs(spec.S.mean() - soil.report["S_mean"]) < 0.08
 
 
+@pytest.mark.slow
 def test_cli_shears_a_specimen_made_from_images(rosin_rammler_image, tmp_path, capsys):
     from concurrent.futures import ThreadPoolExecutor
 

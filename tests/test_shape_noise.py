@@ -71,6 +71,7 @@ def noisy_six_seeds():
     return {d: noisy_grains(1.0, 4.0, d, range(6)) for d in (200, 300)}
 
 
+@pytest.mark.slow
 def test_noisy_outlines_meet_the_accuracy_target(noisy_six_seeds):
     # the target of segmentation-like noise (1 px / 4 px) at d >= 200 px: mean |R - exact| <=
     # 0.025 and max <= 0.06 over the 13 shapes x 6 seeds. 0.9.2 measured 0.012 / 0.041 (200 px)

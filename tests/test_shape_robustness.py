@@ -27,6 +27,7 @@ def outline_of(kind, rng, s):
     return np.stack([np.cos(ang), np.sin(ang)], 1) * 100 + rng.normal(0, 1e-9, (m, 2))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["star", "shifted pixels", "blob", "near-regular"])
 def test_random_outlines_never_crash(kind):
     cp, rp = cc.clump_params(), cc.params()
