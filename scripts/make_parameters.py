@@ -30,20 +30,11 @@ SECTIONS = [
     ("Roundness parameters offered by name (`measure`)", o.Roundness,
      "Every roundness parameter (there are 38) can be set with `--param NAME=VALUE`; their meanings "
      "and defaults are in [measuring.md](measuring.md#resolution-independence-and-parameters-ccparams)."),
-    ("`clumpcore measure`", o.Measure, ""),
-    ("`clumpcore clump`", o.Clump, ""),
-    ("`clumpcore library build`", o.LibraryBuild, ""),
-    ("`clumpcore library info`", o.LibraryInfo, ""),
-    ("`clumpcore library extend`", o.LibraryExtend, ""),
-    ("`clumpcore library plot`", o.LibraryPlot, ""),
-    ("`clumpcore specimen`", o.Specimen, ""),
-    ("`clumpcore shear` (besides the test's settings)", o.ShearRun, ""),
-    ("`clumpcore study paper` (besides the test's settings)", o.StudyRun,
-     "The study sets preset, seed, state (dense) and scale of every test itself; every other "
-     "`ShearConfig` setting may be given and applies to all its tests."),
-    ("`clumpcore export`", o.Export, ""),
-    ("`clumpcore demo`", o.Demo, ""),
 ]
+
+# one section per command, titled by its class's docstring
+COMMANDS = [o.Measure, o.Clump, o.LibraryBuild, o.LibraryInfo, o.LibraryExtend, o.LibraryPlot, o.Specimen,
+            o.ShearRun, o.StudyRun, o.Export, o.Demo]
 
 
 def page() -> str:
@@ -51,7 +42,8 @@ def page() -> str:
            "Generated from the declarations (`scripts/make_parameters.py`); each setting is declared once "
            "with its type, unit, range, default and meaning, and the command line, the checks and this "
            "page are made from that declaration.", ""]
-    for title, cls, note in SECTIONS:
+    commands = [(cls.__doc__.split(".")[0].replace("``", "`"), cls, "") for cls in COMMANDS]
+    for title, cls, note in SECTIONS + commands:
         out += [f"## {title}", ""]
         if note:
             out += [note, ""]

@@ -169,19 +169,16 @@ class World(_core.World):
         bar = None
         if show:
             bar = tqdm(total=n, desc=desc, unit="step", unit_scale=True)
-        done = 0
         vtk = getattr(self, "vtk", None)
+
+        def one(k):
+            self.step(k)
+            if vtk is not None:
+                vtk.maybe(self)
+
         try:
-            while done < n:
-                k = min(chunk, n - done)
-                if vtk is not None:    # stop at each snapshot step
-                    k = vtk.clip(self.steps_done, k)
-                self.step(k)
-                done += k
-                if vtk is not None:
-                    vtk.maybe(self)
-                if bar is not None:
-                    bar.update(k)
+            step_in_chunks(n, chunk, lambda: self.steps_done, one, vtk,
+                           after=None if bar is None else lambda k: bar.update(k))
         finally:
             if bar is not None:
                 bar.close()
@@ -226,6 +223,23 @@ class World(_core.World):
         """Write the whole state to HDF5 (atomically: a temporary file renamed into place).
         ``attrs`` (JSON-able) and ``arrays`` (numpy) are the caller's own extra data."""
         save_checkpoint(self, path, attrs, arrays)
+
+
+def step_in_chunks(n: int, chunk: int, steps_done, step, recorder=None, after=None) -> int:
+    """Run ``n`` steps as ``step(k)`` calls of at most ``chunk`` steps, each ending on the next
+    snapshot step of ``recorder`` (a VTKRecorder) where there is one; ``after(k)`` follows each
+    call and stops the loop by returning True. ``steps_done()``: the world's step counter.
+    Returns the steps run. The one stepping loop of the package (``World.run``, the shear test)."""
+    done = 0
+    while done < n:
+        k = min(chunk, n - done)
+        if recorder is not None:
+            k = recorder.clip(steps_done(), k)
+        step(k)
+        done += k
+        if after is not None and after(k):
+            break
+    return done
 
 
 def save_checkpoint(world: "World", path, attrs: dict | None = None, arrays: dict | None = None) -> None:

@@ -66,6 +66,8 @@ class Param:
 
 @dataclass
 class Measure:
+    """``clumpcore measure``."""
+
     paths: list = setting(None, "grain images, masks, label images, GeoJSON files or folders", type=str,
                           positional=True, nargs="+")
     csv: str | None = setting(None, "write the table here (atomically)", type=str, none="no table")
@@ -78,6 +80,8 @@ class Measure:
 
 @dataclass
 class Clump:
+    """``clumpcore clump``."""
+
     paths: list = setting(None, "grain images, masks, label images, GeoJSON files or folders", type=str,
                           positional=True, nargs="+")
     plot: str | None = setting(None, "picture path (one grain) or prefix (several)", type=str, none="none")
@@ -87,6 +91,8 @@ class Clump:
 
 @dataclass
 class LibraryBuild:
+    """``clumpcore library build``."""
+
     path: str = setting(None, "the library file to write (HDF5)", type=str, positional=True)
     sources: list = setting(None, "real grain files or folders", type=str, positional=True, nargs="*",
                             none="synthetic grains only")
@@ -111,6 +117,8 @@ class LibraryBuild:
 
 @dataclass
 class LibraryInfo:
+    """``clumpcore library info``."""
+
     path: str = setting(None, "the library file", type=str, positional=True)
     rejected: bool = setting(False, "list every grain left out, with its reason")
     preset: list | None = setting(None, "report how well the library supplies this soil's R-S distribution "
@@ -119,6 +127,8 @@ class LibraryInfo:
 
 @dataclass
 class LibraryExtend:
+    """``clumpcore library extend``."""
+
     path: str = setting(None, "the library file", type=str, positional=True)
     preset: list | None = setting(None, "soil to extend for (repeatable)", type=str, repeat=True,
                                   choices=tuple(PRESETS), none="every non-disc preset")
@@ -130,12 +140,16 @@ class LibraryExtend:
 
 @dataclass
 class LibraryPlot:
+    """``clumpcore library plot``."""
+
     path: str = setting(None, "the library file", type=str, positional=True)
     out: str = setting("out/library", "folder for the pictures", type=str)
 
 
 @dataclass
 class Specimen:
+    """``clumpcore specimen``."""
+
     library: str | None = setting(None, "clump library (not needed for discs)", type=str, positional=True,
                                   nargs="?", none="none")
     preset: str | None = setting(None, "soil preset", type=str, choices=tuple(PRESETS), none="give --D, --lam, --mean")
@@ -181,24 +195,28 @@ class ShearRun:
 
 @dataclass
 class StudyRun:
+    """What ``clumpcore study`` has besides the settings of its tests (``ShearConfig``)."""
+
     which: str = setting("paper", "which study: the paper's Table 1 soils", positional=True, choices=("paper",))
     out: str = setting(None, "study folder (summary, figures, report, one folder per test)", type=str,
                        required=True)
+    resume: bool = setting(False, "continue the study in --out")
+    report_only: bool = setting(False, "with --resume: run nothing, write the summary, figures and report of the "
+                                "tests done")
+    status: bool = setting(False, "where the study in --out stands, running nothing")
+    library: str | None = setting(None, "clump library", type=str, none="the cached default library, extended")
     seeds: int = setting(3, "seeds per soil", range=">= 1")
     soils: list | None = setting(None, "a subset of the soils", type=str, nargs="+", choices=tuple(PRESETS),
                                  none="the paper's eight")
     only: list | None = setting(None, "run (or continue) only these soils' tests this time; the plan, summary and "
                                 "report still cover every soil of the study", type=str, nargs="+",
                                 choices=tuple(PRESETS), none="every soil")
-    library: str | None = setting(None, "clump library", type=str, none="the cached default library, extended")
-    resume: bool = setting(False, "continue the study in --out")
-    status: bool = setting(False, "where the study in --out stands, running nothing")
-    report_only: bool = setting(False, "with --resume: run nothing, write the summary, figures and report of the "
-                                "tests done")
 
 
 @dataclass
 class Export:
+    """``clumpcore export``."""
+
     format: str = setting(None, "the target program or format", type=str, positional=True, choices=EXPORT_FORMATS)
     source: str = setting(None, "a DEM checkpoint (.h5: the scene), a specimen (.h5) or a clump library (.h5)",
                           type=str, positional=True)
@@ -218,6 +236,8 @@ class Export:
 
 @dataclass
 class Demo:
+    """``clumpcore demo``."""
+
     out: str = setting("out/demo", "folder for everything the demo writes", type=str)
     synthetic: int = setting(600, "library size of the demo (x2 with targeted)", range=">= 1")
     quick: bool = setting(False, "measure the example grains only")

@@ -2,6 +2,7 @@
 readers for what LAMMPS writes back."""
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -9,6 +10,17 @@ import numpy as np
 from .._io import write_text
 from .common import mass_shares, number, read_dump, scene_arrays
 
+
+def contact_coefficients(mp, mw, thickness: float, m_med: float) -> tuple:
+    """LAMMPS's Hooke coefficients for our materials (pebble-pebble ``mp``, pebble-wall ``mw``),
+    the one place they are computed: kn = E*·t for pebble pairs (ours for equal radii), 2·E*_w·t
+    for wall contacts, kt = kn/κ, and dashpots γ = 2β·sqrt(k/m) for two median clumps (pairs:
+    m_eff = m_med/2) or one (walls). Returns (kn, kt, γn, γt, kn_w, kt_w, γn_w, γt_w)."""
+    kn, knw = mp.modulus * thickness, 2 * mw.modulus * thickness
+    kt, ktw = kn / mp.kappa, knw / mw.kappa
+    gn, gt = 2 * mp.beta_n * math.sqrt(kn / (m_med / 2)), 2 * mp.beta_s * math.sqrt(kt / (m_med / 2))
+    gnw, gtw = 2 * mw.beta_n * math.sqrt(knw / m_med), 2 * mw.beta_s * math.sqrt(ktw / m_med)
+    return kn, kt, gn, gt, knw, ktw, gnw, gtw
 
 def lammps_molecule(circles_m, mass: float, inertia_zz: float, path, comment: str = "clumpcore clump") -> None:
     """A LAMMPS molecule template of one clump: circles (x, y, r in m, about the centre of mass)
@@ -92,10 +104,7 @@ def to_lammps(world, folder, steps: int = 0, thermo: int = 1000) -> dict:
     t = world.params.thickness
     mp, mw = world.material("particle"), world.material("wall")
     m_med = float(np.median(mass))
-    kn, knw = mp.modulus * t, 2 * mw.modulus * t
-    kt, ktw = kn / mp.kappa, knw / mw.kappa
-    gn, gt = 2 * mp.beta_n * np.sqrt(kn / (m_med / 2)), 2 * mp.beta_s * np.sqrt(kt / (m_med / 2))
-    gnw, gtw = 2 * mw.beta_n * np.sqrt(knw / m_med), 2 * mw.beta_s * np.sqrt(ktw / m_med)
+    kn, kt, gn, gt, knw, ktw, gnw, gtw = contact_coefficients(mp, mw, t, m_med)
     reach = float(np.max(np.hypot(*(pts - pos[body, :2]).T) + rad))
     lo = np.minimum(pts.min(0), walls.reshape(-1, 2).min(0)) - 2 * reach
     hi = np.maximum(pts.max(0), walls.reshape(-1, 2).max(0)) + 2 * reach

@@ -42,7 +42,7 @@ import numpy as np
 from .._io import write_text
 from ..shear.protocol import GRAVITY, shear_velocity
 from .common import mass_shares, number
-from .lammps import write_rigid_infile
+from .lammps import contact_coefficients, write_rigid_infile
 
 __all__ = ["to_lammps_shear", "read_shear_out"]
 
@@ -106,9 +106,7 @@ def to_lammps_shear(ds, folder, steps_max: int = 20_000_000, consolidate: bool =
     # materials
     mp, mw = w.material("particle"), w.material("wall")
     m_med = float(np.median(mass))
-    kn, knw = mp.modulus * t, 2 * mw.modulus * t
-    kt, ktw = kn / mp.kappa, knw / mw.kappa
-    gn, gnw = 2 * mp.beta_n * math.sqrt(kn / (m_med / 2)), 2 * mw.beta_n * math.sqrt(knw / m_med)
+    kn, kt, gn, _, knw, ktw, gnw, _ = contact_coefficients(mp, mw, t, m_med)
     xt, xtw = mp.beta_s / mp.beta_n * math.sqrt(1 / mp.kappa), mw.beta_s / mw.beta_n * math.sqrt(1 / mw.kappa)
     dens = w.density * t
     # discs (one-pebble bodies: LAMMPS's rigid bodies need two atoms) are type 3, plain spheres

@@ -93,18 +93,12 @@ class DirectShear(Stages, TestFiles):
             rec.maybe(self.world)
 
     def _run_chunks(self, n: int, bar, chunk: int = 20000) -> None:
-        done = 0
-        rec = self._vtk()
-        while done < n:
-            k = min(chunk, n - done)
-            if rec is not None:    # end a chunk on each snapshot step
-                k = rec.clip(self.world.steps_done, k)
-            self._step(k)
-            done += k
+        def after(k):
             if bar is not None:
                 bar.update(k)
-            if STOP["signal"] is not None:   # the caller checkpoints and stops
-                return
+            return STOP["signal"] is not None   # the caller checkpoints and stops
+
+        dem.step_in_chunks(n, chunk, lambda: self.world.steps_done, self._step, self._vtk(), after)
 
     def _until(self, cond, desc: str, stage: str, state=None) -> int:
         """Step in chunks of check_steps until cond() holds; the step count, wall and CPU time

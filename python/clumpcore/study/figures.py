@@ -44,8 +44,9 @@ def _legend(ax, **kw) -> None:
         ax.legend(**kw)
 
 
-def plot_study(out: str, summary: dict, lib=None) -> None:
-    """The paper's Fig. 14-20 from a study folder (Agg)."""
+def plot_study(out: str, summary: dict, lib=None, specimens: dict | None = None) -> None:
+    """The paper's Fig. 14-20 from a study folder. ``specimens``: {soil: its seed-0 specimen}
+    where the caller has them (the others are drawn from ``lib``)."""
     plan = summary["plan"]
     soils = [s for s in plan["soils"]]
     seeds = list(range(plan["seeds"]))
@@ -59,7 +60,7 @@ def plot_study(out: str, summary: dict, lib=None) -> None:
         psd, shape, _ = preset(soil)
         cfg = ShearConfig(preset=soil, scale=plan["scale"], seed=0, **plan["overrides"])
         try:
-            spec, _ = make_shear_specimen(cfg, None if is_discs(soil) else lib)
+            spec = (specimens or {}).get(soil) or make_shear_specimen(cfg, None if is_discs(soil) else lib)[0]
         except ValueError:
             continue
         dd = np.geomspace(0.05, 10, 300)

@@ -94,6 +94,7 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
 
     lib, own = open_library_for(soils, library, progress)
     rows = []
+    first = {}   # soil: its seed-0 specimen
     t0 = time.time()
     try:
         supply_rep = _supply(lib, soils) if lib is not None else {}
@@ -104,6 +105,8 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
             d = test_dir(out, soil, seed)
             cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=seed, **overrides)
             spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
+            if seed == 0:
+                first[soil] = spec          # drawn once: the figures show these
             drawn = _drawn_stats(spec)
             res_path = os.path.join(d, "results.json")
             if os.path.exists(res_path):
@@ -141,7 +144,7 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
         summary["study_wall_s_this_run"] = time.time() - t0
         write_summary(out, summary)
         if figures:
-            plot_study(out, summary, lib)
+            plot_study(out, summary, lib, specimens=first)
         write_report(out, summary, supply_rep)
     finally:
         if own:
