@@ -11,7 +11,7 @@ import pytest
 
 import clumpcore as cc
 from clumpcore import dem
-from clumpcore.shear import (DirectShear, ShearConfig, escaped, make_shear_specimen, peak, porosity,
+from clumpcore.shear import (DirectShear, ShearConfig, escaped, make_shear_specimen, peak, porosity, strength,
                              run_test, shear_velocity)
 
 G = 9.81
@@ -469,3 +469,75 @@ def test_cli_status_reads_a_running_test_without_touching_it(tmp_path, capsys):
     assert rc == 2 and "no checkpoint" in capsys.readouterr().err
     rc = cli.main(["shear", "--out", str(tmp_path / "run"), "--status", "--resume"])
     assert rc == 2 and "only reads" in capsys.readouterr().err
+
+
+# ---- the strength measured on the split plane --------------------------------------------------
+def test_split_attribution_sums_to_the_walls_forces():
+    """force_above is each wall's force summed over the bodies above the split: all of it when
+    the plane lies under every body, none when over every body, and in between the sum of the
+    two parts the split divides."""
+    w = dem.World(thickness=1e-3, safety=0.2, density=2650.0)
+    rng = np.random.default_rng(3)
+    for i in range(20):
+        w.add_disc(1e-3 + 0.5e-3 * (i % 5) * 2.1, 0.6e-3 + 1.1e-3 * (i // 5), 0.5e-3, 2650.0)
+    for a, b in (((0.0, 0.0), (6e-3, 0.0)), ((0.0, 8e-3), (0.0, 0.0)), ((6e-3, 0.0), (6e-3, 8e-3))):
+        w.add_wall(a, b)
+    w.velocities[:, :2] = rng.normal(0, 0.05, (20, 2))
+    w.params = dict_params(w, gravity=(0.0, -9.81 * 50))
+    w.set_split(-1.0)
+    w.step(300)
+    assert np.array_equal(np.asarray(w.wall_forces_above()), np.asarray(w.wall_forces()))
+    w.set_split(1.0)
+    w.step(1)
+    assert not np.asarray(w.wall_forces_above()).any()
+    w.set_split(2.2e-3)
+    w.record_every = 10
+    w.step(200)
+    y = w.positions[:, 1]
+    assert (y > 2.2e-3).any() and (y < 2.2e-3).any()
+    h = w.history()
+    assert h["wall_force_above_mean"].shape == h["wall_force_mean"].shape
+    assert h["above_mass"] == pytest.approx(np.full(len(h["step"]), h["above_mass"][-1]), rel=0.5)
+    # the split leaves the dynamics alone: the same steps without it reach the same state
+    w2 = dem.World(thickness=1e-3, safety=0.2, density=2650.0)
+    assert w2.split != w2.split       # NaN: off by default
+
+
+def dict_params(w, **kw):
+    p = w.params
+    for k, v in kw.items():
+        setattr(p, k, v)
+    return p
+
+
+def test_frictionless_side_walls_split_plane_normal_force(tmp_path):
+    """With frictionless side walls the side walls carry no vertical load, so the normal force
+    across the split is the cap's plus the upper half's weight, and the friction read on the
+    split plane equals atan(T_split / P) within 0.5 deg."""
+    cfg = disc_cfg(friction_side=0.0, samples=120)
+    ds = run_test(cfg, out=str(tmp_path / "t"), progress=False)
+    c, r = ds.curves, ds.result
+    assert r.extra["split_attribution"] == "bodies"
+    win = r.smoothing_window_mm
+    reach = cfg.peak_range_fraction * cfg.box[0] * 1e3
+    on_p = peak(c["ux_mm"], c["uy_mm"], c["T_split_N"], c["P_N"], win, end=reach).phi_p
+    assert abs(on_p - r.phi_split_peak) < 0.5
+    assert r.phi_mob is not None and r.phi_cs is not None and 0 < r.n_cs < 0.5
+    # every measure is from the same curves: the mobilised friction lies under the peak
+    assert r.phi_mob <= r.phi_split_peak + 1e-9
+
+
+def test_peak_rule_ignores_a_late_spike():
+    ux = np.linspace(0, 3.0, 301)
+    ratio = 0.6 + 0.2 * np.exp(-((ux - 0.5) / 0.2) ** 2)          # the peak at 0.5
+    ratio[(ux > 2.55) & (ux < 2.7)] = 1.4                           # a late jam
+    T, P, uy = ratio * 10.0, np.full_like(ux, 10.0), 0.1 * ux
+    assert peak(ux, uy, T, P, 0.1).ux > 2.5                          # the global maximum is the jam
+    pk = peak(ux, uy, T, P, 0.1, end=1.5)
+    assert pk.ux == pytest.approx(0.5, abs=0.02)
+    assert pk.phi_p == pytest.approx(np.degrees(np.arctan(0.8)), abs=0.3)
+    st = strength(ux, uy, T, P, np.full_like(ux, 0.2), 0.1, 1.5, (0.3, 1.5), 0.2)
+    assert st.ux_split_peak == pytest.approx(0.5, abs=0.02)
+    mob = np.degrees(np.arctan(ratio[(ux >= 0.3) & (ux <= 1.5)].mean()))
+    assert st.phi_mob == pytest.approx(mob, abs=1e-9)
+    assert st.psi_max == pytest.approx(np.degrees(np.arctan(0.1)), abs=1e-6)

@@ -261,6 +261,16 @@ void bind_world_arrays(WorldClass& c) {
       for (size_t i = 0; i < w.walls().size(); ++i) r(i, 0) = w.walls()[i].moved.x(), r(i, 1) = w.walls()[i].moved.y();
       return a;
     })
+    .def("set_split", &World::set_split, pyb::arg("y"),
+         "A horizontal split plane at height y (m; NaN: off): wall forces are also summed over the bodies "
+         "above it (wall_forces_above, record()['wall_above_mean'] with 'above_mass').")
+    .def_property_readonly("split", &World::split)
+    .def("wall_forces_above", [](const World& w) {
+      Array a({static_cast<pyb::ssize_t>(w.walls().size()), pyb::ssize_t(2)});
+      auto r = a.mutable_unchecked<2>();
+      for (size_t i = 0; i < w.walls().size(); ++i) r(i, 0) = w.walls()[i].force_above.x(), r(i, 1) = w.walls()[i].force_above.y();
+      return a;
+    })
     .def("set_wall_friction", &World::set_wall_friction, pyb::arg("index"), pyb::arg("friction"),
          "One wall's friction coefficient (< 0: the particle-wall material's).")
     .def("set_wall_velocity",
@@ -288,6 +298,10 @@ void bind_world_state(WorldClass& c) {
       const pyb::ssize_t ns = n > 0 ? static_cast<pyb::ssize_t>(r.servo_stress.size()) / n : 0;
       d["servo_stress"] = copy(r.servo_stress).reshape({n, ns});
       d["wall_mean"] = copy(r.wall_mean).reshape({n, nw, pyb::ssize_t(2)});
+      // the split plane's records: one per sample taken while it was set
+      const pyb::ssize_t na = static_cast<pyb::ssize_t>(r.above_mass.size());
+      d["wall_above_mean"] = copy(r.wall_above_mean).reshape({na, nw, pyb::ssize_t(2)});
+      d["above_mass"] = copy(r.above_mass);
       return d;
     })
     .def("get_state", [](const World& w) {

@@ -211,13 +211,17 @@ class World(_core.World):
     def history(self) -> dict[str, np.ndarray]:
         """Recorder samples (set ``record_every`` first): step, time, kinetic,
         unbalanced, coordination, wall_force (k × walls × 2), wall_moved (k × walls × 2),
-        servo_stress (k × servos)."""
+        servo_stress (k × servos); with a split plane (``set_split``) also
+        wall_force_above_mean (k × walls × 2: the part from bodies above it) and above_mass (k)."""
         r = self.record()
         w = r["wall"]
-        return {"step": r["step"], "time": r["time"], "kinetic": r["kinetic"],
-                "unbalanced": r["unbalanced"], "coordination": r["coordination"],
-                "wall_force": w[:, :, 0:2], "wall_moved": w[:, :, 2:4],
-                "wall_force_mean": r["wall_mean"], "servo_stress": r["servo_stress"]}
+        out = {"step": r["step"], "time": r["time"], "kinetic": r["kinetic"],
+               "unbalanced": r["unbalanced"], "coordination": r["coordination"],
+               "wall_force": w[:, :, 0:2], "wall_moved": w[:, :, 2:4],
+               "wall_force_mean": r["wall_mean"], "servo_stress": r["servo_stress"]}
+        if len(r["above_mass"]) == len(r["step"]) and len(r["step"]):
+            out["wall_force_above_mean"], out["above_mass"] = r["wall_above_mean"], r["above_mass"]
+        return out
 
     def save_checkpoint(self, path, attrs: dict | None = None, arrays: dict | None = None) -> None:
         """Write the whole state to HDF5 (atomically: a temporary file renamed into place).

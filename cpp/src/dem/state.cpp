@@ -2,6 +2,8 @@
 //
 // One visitor lists the fields once; saving copies them out, loading checks each size and copies
 // them in. Incidence lists are derived data and are rebuilt from the neighbour lists on load.
+#include <cmath>
+#include <limits>
 #include <string>
 #include <type_traits>
 
@@ -28,6 +30,7 @@ struct Saver {
   void sized_ints(const char* n, std::vector<T>& v, size_t) { ints(n, v); }
   // optional: a field added after a format version; a checkpoint without it loads the default
   void optional_real(const char* n, std::vector<double>& v, size_t, double) { real(n, v); }
+  void optional_any(const char* n, std::vector<double>& v) { real(n, v); }
 };
 
 // loading: each field must be there with the expected size
@@ -62,6 +65,11 @@ struct Loader {
   void optional_real(const char* n, std::vector<double>& v, size_t want, double fill) {
     if (in.find(n) == in.end()) return v.assign(want, fill);
     sized_real(n, v, want);
+  }
+  // a field added after a format version whose size the field itself gives (absent: empty)
+  void optional_any(const char* n, std::vector<double>& v) {
+    if (in.find(n) == in.end()) return v.clear();
+    real(n, v);
   }
   double one_real(const char* n) const {
     const auto& f = get(n).real;
@@ -243,6 +251,20 @@ void World::visit_state(F& f) {
   f.real("record_wall", rec_.wall), f.real("record_wall_mean", rec_.wall_mean);
   f.real("record_servo_stress", rec_.servo_stress);
   f.real("record_acc", rec_.acc), f.scalar("record_acc_n", rec_.acc_n);
+  // the split plane and what it records (0.10.0; absent before: off)
+  std::vector<double> split{split_y_};
+  f.optional_real("split_y", split, 1, std::numeric_limits<double>::quiet_NaN());
+  f.optional_any("record_wall_above_mean", rec_.wall_above_mean);
+  f.optional_any("record_above_mass", rec_.above_mass);
+  f.optional_any("record_acc_above", rec_.acc_above);
+  if (!saving) {
+    if (split.size() != 1 || std::isinf(split[0])) throw InputError("checkpoint: split_y must be one value");
+    split_y_ = split[0];
+    const size_t nw = walls_.size();
+    if (rec_.above_mass.size() > nr || rec_.wall_above_mean.size() != 2 * nw * rec_.above_mass.size() ||
+        (!rec_.acc_above.empty() && rec_.acc_above.size() != 2 * nw))
+      throw InputError("checkpoint: the split plane's records do not match the scene");
+  }
 }
 
 State World::state() const {

@@ -91,6 +91,7 @@ void Params::check() const {
 void Record::clear() {
   step.clear(), time.clear(), kinetic.clear(), unbalanced.clear(), coordination.clear();
   wall.clear(), wall_mean.clear(), servo_stress.clear(), acc.clear();
+  wall_above_mean.clear(), above_mass.clear(), acc_above.clear();
   acc_n = 0;
 }
 
@@ -200,6 +201,12 @@ void World::set_wall_friction(int wall, double friction) {
   if (!std::isfinite(friction)) throw InputError("wall friction must be finite (< 0: the material's)");
   walls_[wall].friction = friction;
   dt_valid_ = guard_valid_ = false;
+}
+
+void World::set_split(double y) {
+  if (std::isinf(y)) throw InputError("split plane: y must be finite (NaN: off)");
+  split_y_ = y;
+  rec_.acc_above.clear();   // the running sums start at the next step
 }
 
 void World::set_wall_velocity(int wall, Vec2 velocity) {
@@ -713,11 +720,14 @@ void World::body_forces() {
     frc_[3 * b] = fx, frc_[3 * b + 1] = fy, frc_[3 * b + 2] = tz;
   }
   // walls: pebble forces summed in list order
-  for (auto& w : walls_) w.force = Vec2(0, 0), w.contacts = 0, w.stiffness = 0;
+  for (auto& w : walls_) w.force = Vec2(0, 0), w.force_above = Vec2(0, 0), w.contacts = 0, w.stiffness = 0;
+  const bool split = !std::isnan(split_y_);
   for (size_t k = 0; k < pw_w_.size(); ++k) {
     if (!pw_touch_[k]) continue;
     Wall& w = walls_[pw_w_[k]];
-    w.force -= Vec2(pw_out_[4 * k], pw_out_[4 * k + 1]);
+    const Vec2 f(pw_out_[4 * k], pw_out_[4 * k + 1]);
+    w.force -= f;
+    if (split && pos_[3 * owner_[pw_p_[k]] + 1] > split_y_) w.force_above -= f;
     w.contacts += 1, w.stiffness += pw_out_[4 * k + 3];
   }
 }
@@ -823,6 +833,11 @@ void World::step(long long n) {
       if (rec_.acc.size() != 2 * walls_.size()) rec_.acc.assign(2 * walls_.size(), 0.0), rec_.acc_n = 0;
       for (size_t w = 0; w < walls_.size(); ++w)
         rec_.acc[2 * w] += walls_[w].force.x(), rec_.acc[2 * w + 1] += walls_[w].force.y();
+      if (!std::isnan(split_y_)) {
+        if (rec_.acc_above.size() != 2 * walls_.size()) rec_.acc_above.assign(2 * walls_.size(), 0.0);
+        for (size_t w = 0; w < walls_.size(); ++w)
+          rec_.acc_above[2 * w] += walls_[w].force_above.x(), rec_.acc_above[2 * w + 1] += walls_[w].force_above.y();
+      }
       ++rec_.acc_n;
       if (step_ % rec_.every == 0) take_sample();
     }
@@ -912,6 +927,18 @@ void World::take_sample() {
     const bool have = rec_.acc.size() == 2 * walls_.size() && rec_.acc_n > 0;
     rec_.wall_mean.push_back(have ? rec_.acc[2 * w] / n : walls_[w].force.x());
     rec_.wall_mean.push_back(have ? rec_.acc[2 * w + 1] / n : walls_[w].force.y());
+  }
+  if (!std::isnan(split_y_) && rec_.acc_above.size() == 2 * walls_.size()) {
+    for (size_t w = 0; w < walls_.size(); ++w) {
+      const bool have = rec_.acc_n > 0;
+      rec_.wall_above_mean.push_back(have ? rec_.acc_above[2 * w] / n : walls_[w].force_above.x());
+      rec_.wall_above_mean.push_back(have ? rec_.acc_above[2 * w + 1] / n : walls_[w].force_above.y());
+    }
+    double m = 0;
+    for (size_t b = 0; b < mass_.size(); ++b)
+      if (pos_[3 * b + 1] > split_y_) m += mass_[b];
+    rec_.above_mass.push_back(m);
+    std::fill(rec_.acc_above.begin(), rec_.acc_above.end(), 0.0);
   }
   std::fill(rec_.acc.begin(), rec_.acc.end(), 0.0);
   rec_.acc_n = 0;

@@ -101,7 +101,11 @@ def cmd_demo(a) -> int:
         shutil.rmtree(os.path.join(shear_out, "checkpoints"))
     ds = run_test(cfg, out=shear_out, library=lib_path)
     r = ds.result
+    mob = "n/a" if r.phi_mob is None else f"{r.phi_mob:.1f} deg"
     print(f"direct shear: IB dense in a {cfg.box[0] * 1e3:.0f} x {cfg.box[1] * 1e3:.1f} mm box, {r.N} clumps, "
-          f"n = {r.n_consolidated:.3f} at {cfg.sigma_kpa:g} kPa; phi_p = {r.phi_p:.1f} deg, psi_p = {r.psi_p:.1f} deg "
-          f"(I = {r.inertial_reached:.2g}; {sum(r.wall_s.values()):.0f} s); {shear_out}/shear_curves.png")
+          f"n = {r.n_consolidated:.3f} at {cfg.sigma_kpa:g} kPa; friction on the split plane (the soil's, mobilised "
+          f"over ux {cfg.mob_window[0] * 100:g}-{cfg.mob_window[1] * 100:g} % of the box) {mob}; the paper's "
+          f"phi_p = atan(T/P) {r.phi_p:.1f} deg (T: the whole upper box, its walls' share included; a box this "
+          f"small is mostly wall); psi_p = {r.psi_p:.1f} deg (I = {r.inertial_reached:.2g}; "
+          f"{sum(r.wall_s.values()):.0f} s); {shear_out}/shear_curves.png")
     return 0

@@ -50,8 +50,7 @@ def cmd_shear(a) -> int:
         os.makedirs(a.out, exist_ok=True)
         ds = run_test(cfg, out=a.out, library=a.library)
     r = ds.result
-    print(json.dumps({"out": a.out, "phi_p": round(r.phi_p, 2), "psi_p": round(r.psi_p, 2),
-                      "n": round(r.n_consolidated, 4), "height_mm": round(r.height_mm, 3), "N": r.N,
+    print(json.dumps({"out": a.out, **r.summary(), "height_mm": round(r.height_mm, 3), "N": r.N,
                       "I": round(r.inertial_reached, 6), "wall_s": {k: round(v, 1) for k, v in r.wall_s.items()}}))
     return 0
 

@@ -75,6 +75,6 @@ def _shear_from_grains(a, soil) -> int:
     ds.run()
     r = ds.result
     print(json.dumps({"out": a.shear, "N": spec.N, **compare(spec, soil.psd, soil.shape),
-                      "phi_p": round(r.phi_p, 2), "psi_p": round(r.psi_p, 2), "n": round(r.n_consolidated, 4),
+                      **r.summary(),
                       "wall_s": {k: round(v, 1) for k, v in r.wall_s.items()}}))
     return 0

@@ -79,6 +79,12 @@ class ShearConfig:
     # records
     samples: int = setting(500, "recorder samples over the shear", range=">= 1")
     window_fraction: float = setting(0.01, "smoothing window for the peak, x the box length", range="> 0")
+    peak_range_fraction: float = setting(0.05, "peaks are looked for at ux up to this x the box length (a late "
+                                         "jam is not a peak)", range="(0, 1]")
+    mob_window: tuple = setting((0.01, 0.05), "displacement window of the mobilised friction on the split plane, "
+                                "x the box length", range="[0, 1]", length=2, metavar=("FROM", "TO"))
+    cs_fraction: float = setting(0.2, "the critical-state values are means over this last fraction of the shear",
+                                 range="(0, 1]")
     checkpoints: int = setting(10, "checkpoints during the shear", range=">= 1")
     vtk_every: int = setting(0, "VTK snapshots (DIR/vtk, ParaView) every so many steps (0: none)", range=">= 0")
     # the servo cap
@@ -89,9 +95,13 @@ class ShearConfig:
     cap_ki: float = setting(0.01, "servo integral action (follows dilation without lag)", range="[0, 1]")
 
     def __post_init__(self):
-        if isinstance(self.box_mm, list):
-            self.box_mm = tuple(self.box_mm)
+        for name in ("box_mm", "mob_window"):
+            if isinstance(getattr(self, name), list):
+                setattr(self, name, tuple(getattr(self, name)))
         check(self)
+        if not self.mob_window[0] < self.mob_window[1]:
+            raise ValueError(f"mob_window (displacement window of the mobilised friction) must run from a smaller "
+                             f"to a larger displacement, got {self.mob_window}")
 
     @property
     def mu_consolidate(self) -> float:
@@ -138,3 +148,20 @@ class ShearResult:
     force_balance: float
     smoothing_window_mm: float
     extra: dict = field(default_factory=dict)
+    # on the split plane (every wall contact attributed to the half its body is in; None for a
+    # test recorded before 0.10.0): the soil's own strength, without the side walls' share
+    phi_split_peak: float | None = None      # atan(peak of T_split / N_split), within the peak range
+    phi_mob: float | None = None             # atan(mean T_split / N_split over mob_window)
+    psi_max: float | None = None             # atan(max of the smoothed dilation rate) within the peak range
+    phi_cs: float | None = None              # atan(mean T_split / N_split over the last cs_fraction)
+    n_cs: float | None = None                # mean porosity there
+    dilation_cs: float | None = None         # mean duy/dux there (about 0 at the critical state)
+    peak_rule: str = ""
+
+    def summary(self) -> dict:
+        """The figures a user reads first, the soil's strength first: the mobilised friction on
+        the split plane (the measure the docs name), then the paper's T/P peak, dilation, density."""
+        r = lambda v, k=2: None if v is None else round(v, k)  # noqa: E731
+        return {"phi_mob": r(self.phi_mob), "phi_split_peak": r(self.phi_split_peak), "phi_p": r(self.phi_p),
+                "psi_max": r(self.psi_max), "psi_p": r(self.psi_p), "phi_cs": r(self.phi_cs),
+                "n": r(self.n_consolidated, 4), "n_cs": r(self.n_cs, 4)}

@@ -12,7 +12,7 @@ from tqdm.auto import tqdm
 
 from .. import dem
 from ..plots import plot_shear_box
-from .analysis import peak
+from .analysis import peak, strength
 from .apparatus import add_cap, build_box, escaped, porosity
 from .config import GRAVITY, ShearResult, shear_velocity
 
@@ -227,6 +227,7 @@ class Stages:
             every = max(1, total // c.samples)
             total = every * math.ceil(total / every)
             w.clear_record()
+            w.set_split(box.split)       # wall forces attributed to the half their body is in
             w.record_every = every
             moved = w.wall_moved()
             self.info.update(velocity=v, dt=dt, shear_steps_total=total, record_every=every,
@@ -314,18 +315,29 @@ class Stages:
         T_up = fm[:, box.upper + [box.cap], 0].sum(axis=1)
         T_low = -fm[:, box.lower, 0].sum(axis=1)
         P = fm[:, box.cap, 1]
-        # normal force across the split plane: the cap's, plus what the upper side walls'
-        # friction adds as the upper half's particles rise along them, plus their weight
-        side = box.upper[:2]
-        W_up = float(w.masses.sum()) * GRAVITY * 0.5
-        N_split = P + fm[:, side, 1].sum(axis=1) + W_up
         t = w.params.thickness
         height = self.info["cap_y0"] + uy
         solid = float(self.areas.sum())
+        n_curve = 1 - solid / (box.length * height)
+        if "wall_force_above_mean" in h:
+            # across the split plane: what the lower half's bodies exert on the upper half's, from
+            # the upper bodies' balance (every wall contact attributed to its body's half; the
+            # upper half's weight taken off; inertia neglected at the quasi-static rates run)
+            fa = h["wall_force_above_mean"]
+            T_split = fa[:, :, 0].sum(axis=1)
+            N_split = fa[:, :, 1].sum(axis=1) + h["above_mass"] * GRAVITY
+            attribution = "bodies"
+        else:
+            # a test recorded before 0.10.0: the cap's force, plus what the upper side walls'
+            # friction adds as the upper half's particles rise along them, plus their weight
+            side = box.upper[:2]
+            T_split = T_up
+            N_split = P + fm[:, side, 1].sum(axis=1) + float(w.masses.sum()) * GRAVITY * 0.5
+            attribution = "walls"
         self.curves = {"step": h["step"], "time": h["time"], "ux_mm": ux * 1e3, "uy_mm": uy * 1e3,
-                       "T_N": T_up, "T_lower_N": T_low, "P_N": P, "N_split_N": N_split,
+                       "T_N": T_up, "T_lower_N": T_low, "P_N": P, "N_split_N": N_split, "T_split_N": T_split,
                        "sigma_kPa": P / (box.length * t) / 1e3, "tau_kPa": T_up / (box.length * t) / 1e3,
-                       "porosity": 1 - solid / (box.length * height),
+                       "porosity": n_curve,
                        "coordination": h["coordination"], "kinetic_J": h["kinetic"],
                        "unbalanced": h["unbalanced"]}
         sigma = P / (box.length * t)
@@ -334,9 +346,14 @@ class Stages:
         # I = (v / (band_d50 d50)) d50 sqrt(rho / sigma): d50 cancels
         self.curves["inertial"] = v / c.band_d50 * np.sqrt(c.density / np.maximum(sigma, 1e-12))
         win = c.window_fraction * box.length
-        pk = peak(ux, uy, T_up, P, win, start=0.0)
+        reach = c.peak_range_fraction * box.length
+        pk = peak(ux, uy, T_up, P, win, start=0.0, end=reach)
+        st = None
         try:
-            pk_split = peak(ux, uy, T_up, N_split, win, start=0.0)
+            pk_split = peak(ux, uy, T_split, N_split, win, start=0.0, end=reach)
+            if attribution == "bodies":
+                st = strength(ux, uy, T_split, N_split, n_curve, win, reach,
+                              tuple(f * box.length for f in c.mob_window), c.cs_fraction)
         except ValueError:
             pk_split = None
         # shear band from the horizontal displacement profile over the last interval
@@ -356,7 +373,15 @@ class Stages:
             wall_s={"prepare": self.info["wall_s_prepare"], "consolidate": self.info["wall_s_consolidate"],
                     "shear": self.info["wall_s_shear"]},
             escapes=0, force_balance=fb, smoothing_window_mm=pk.window * 1e3,
+            phi_split_peak=st.phi_split_peak if st else None, phi_mob=st.phi_mob if st else None,
+            psi_max=st.psi_max if st else None, phi_cs=st.phi_cs if st else None,
+            n_cs=st.n_cs if st else None, dilation_cs=st.dilation_cs if st else None,
+            peak_rule=(f"maximum of the ratio smoothed over {pk.window * 1e3:.3g} mm (a centred moving average) "
+                       f"for ux <= {reach * 1e3:.3g} mm ({c.peak_range_fraction:g} x the box length)"),
             extra={"phi_p_split_plane": pk_split.phi_p if pk_split else None,
+                   "split_attribution": attribution,
+                   "mob_window_mm": [f * box.length * 1e3 for f in c.mob_window],
+                   "cs_window_mm": [v_ * 1e3 for v_ in st.cs_window] if st else None,
                    "inertial_band": (v / band * d50 * math.sqrt(c.density / sigma_mean)) if band > 0 else None,
                    "sigma_mean_kPa": sigma_mean / 1e3, "tau_over_sigma_peak": pk.ratio,
                    "mass_floor_bodies": self.info["mass_floor_bodies"],

@@ -11,10 +11,15 @@ import numpy as np
 
 from .._io import atomic_output
 from .._version import __version__
-from ..soils import SOIL_TABLE, STUDIES
+from ..soils import SOIL_TABLE, STUDIES, is_discs
 from .layout import write_json
 
-__all__ = ["summarize", "write_summary", "trends", "write_report"]
+__all__ = ["summarize", "write_summary", "trends", "write_report", "STRENGTH_MEASURE", "MEASURES"]
+
+# the soil's strength: the mobilised friction on the split plane (ShearResult.phi_mob), read over a
+# fixed displacement window, so neither the side walls' share nor a single peak sample decides it
+STRENGTH_MEASURE = "phi_mob"
+MEASURES = ("phi_mob", "phi_split_peak", "psi_max", "phi_cs", "n_cs")
 
 
 def _stats(vals) -> dict:
@@ -34,17 +39,17 @@ def summarize(rows: list, plan: dict | None = None) -> dict:
                      "planned": len([r for r in rows if r["soil"] == soil]), "done": len(rs),
                      **SOIL_TABLE.get(soil, {}),
                      **{k: _stats([r.get(k) for r in rs]) for k in
-                        ("N", "n", "height_mm", "phi_p", "psi_p", "phi_p_split", "I", "wall_s")}}
+                        ("N", "n", "height_mm", "phi_p", "psi_p", "phi_p_split", "I", "wall_s") + MEASURES}}
     done = [r for r in rows if r.get("status") == "done"]
     failed = [r for r in rows if str(r.get("status", "")).startswith("failed")]
-    return {"plan": plan, "rows": rows, "soils": per,
+    return {"plan": plan, "strength_measure": STRENGTH_MEASURE, "rows": rows, "soils": per,
             "tests_done": len(done), "tests_failed": len(failed),
             "tests_not_run": len(rows) - len(done) - len(failed),
             "wall_s_tests": float(sum(r["wall_s"] for r in done if r.get("wall_s")))}
 
 
 _CSV_COLS = ["soil", "seed", "status", "D50", "Cu", "Rm", "Sm", "R_drawn", "S_drawn", "D50_drawn", "N", "n",
-             "height_mm", "phi_p", "psi_p", "phi_p_split", "ux_peak_mm", "I", "wall_s"]
+             "height_mm", "phi_p", "psi_p", "phi_p_split", "ux_peak_mm", "I", "wall_s", *MEASURES]
 
 
 def write_summary(out: str, summary: dict) -> None:
@@ -86,6 +91,24 @@ def _slope(x, y):
     return float(coef[0]), se
 
 
+def _joint_fit(xy, y):
+    """Least-squares y = a + b_R R + b_S S: ((b_R, b_S), (se_R, se_S)), None where the design
+    cannot separate them (fewer than 4 tests, or R and S not both varied)."""
+    if len(y) < 4:
+        return None
+    X = np.column_stack([np.asarray(xy, float), np.ones(len(y))])
+    if np.linalg.matrix_rank(X) < 3:
+        return None
+    y = np.asarray(y, float)
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    dof = len(y) - 3
+    if dof < 1:
+        return None
+    s2 = float(((y - X @ coef) ** 2).sum()) / dof
+    cov = s2 * np.linalg.inv(X.T @ X)
+    return (float(coef[0]), float(coef[1])), (float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1])))
+
+
 def trends(summary: dict) -> list:
     """The paper's trends, each judged against the seed-to-seed spread:
 
@@ -119,7 +142,24 @@ def trends(summary: dict) -> list:
         rs = [r for r in rows if r["soil"] in st["soils"] and r.get(q) is not None]
         b, se = _slope([r[st["x"]] for r in rs], [r[q] for r in rs])
         judge(f"{q}~{study}", f"{text} (slope d{q}/d{st['x']})", b, se, sign)
-    for q, text in (("phi_p", "phi_p rises with Cu (WGLB > LB)"), ("psi_p", "psi_p rises with Cu (WGLB > LB)")):
+    # the soil's strength on the split plane, over the clump soils only (the discs apart): a joint
+    # least-squares fit q = a + b_R Rm + b_S Sm over every test of those soils
+    clumps = [r for r in rows if not is_discs(r["soil"])]
+    for q in (STRENGTH_MEASURE, "phi_split_peak", "psi_max", "phi_cs", "phi_p"):
+        rs = [r for r in clumps if r.get(q) is not None]
+        fit = _joint_fit([(r["Rm"], r["Sm"]) for r in rs], [r[q] for r in rs])
+        for k, x in ((0, "R"), (1, "S")):
+            b, se = (None, None) if fit is None else (fit[0][k], fit[1][k])
+            judge(f"{q}~{x}|clumps", f"{q} rises as {x} falls among the clump soils (joint fit, d{q}/d{x}m)",
+                  b, se, -1)
+    discs = [r[STRENGTH_MEASURE] for r in rows if is_discs(r["soil"]) and r.get(STRENGTH_MEASURE) is not None]
+    others = [r[STRENGTH_MEASURE] for r in clumps if r.get(STRENGTH_MEASURE) is not None]
+    if len(discs) >= 2 and len(others) >= 2:
+        judge(f"{STRENGTH_MEASURE}~discs", f"the discs are weaker than the clump soils ({STRENGTH_MEASURE}, "
+              "difference of means)", float(np.mean(others) - np.mean(discs)),
+              math.sqrt(np.var(discs, ddof=1) / len(discs) + np.var(others, ddof=1) / len(others)), +1)
+    for q, text in (("phi_p", "phi_p rises with Cu (WGLB > LB)"), ("psi_p", "psi_p rises with Cu (WGLB > LB)"),
+                    (STRENGTH_MEASURE, f"{STRENGTH_MEASURE} rises with Cu (WGLB > LB)")):
         a = [r[q] for r in rows if r["soil"] == "LB" and r.get(q) is not None]
         b = [r[q] for r in rows if r["soil"] == "WGLB" and r.get(q) is not None]
         if len(a) >= 2 and len(b) >= 2:
@@ -143,8 +183,12 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
          f"{summary['wall_s_tests'] / 60:.1f} min of test wall time.", "",
          "Covariance of (R, S): IB's measured one for IB; for the other soils, whose means alone the "
          "paper gives, IB's coefficients of variation and correlation scaled to each soil's means.", "",
-         "| soil | Rm | Sm | Cu | tests | N | n | height mm | phi_p deg | psi_p deg | phi_p split plane | I | wall min |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         f"The soil's strength is `{STRENGTH_MEASURE}`: the friction mobilised on the split plane (every wall contact "
+         "attributed to the half its body is in), averaged over a fixed displacement window; `phi_p` is the paper's "
+         "atan(T/P) at the peak, the side walls' share included.", "",
+         "| soil | Rm | Sm | Cu | tests | N | n | phi_mob deg | phi_p (T/P) deg | psi_max deg | psi_p deg | "
+         "phi_cs deg | n_cs | I | wall min |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def ms(s, k, f="{:.1f}"):
         v = s.get(k) or {}
@@ -155,8 +199,9 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
     for soil, s in summary["soils"].items():
         wall = (s.get("wall_s") or {}).get("mean")
         L.append(f"| {soil} | {s.get('Rm')} | {s.get('Sm')} | {s.get('Cu')} | {s['done']}/{s.get('planned', s['tests'])} | "
-                 f"{ms(s, 'N', '{:.0f}')} | {ms(s, 'n', '{:.3f}')} | {ms(s, 'height_mm', '{:.2f}')} | "
-                 f"{ms(s, 'phi_p')} | {ms(s, 'psi_p')} | {ms(s, 'phi_p_split')} | {ms(s, 'I', '{:.1e}')} | "
+                 f"{ms(s, 'N', '{:.0f}')} | {ms(s, 'n', '{:.3f}')} | {ms(s, 'phi_mob')} | {ms(s, 'phi_p')} | "
+                 f"{ms(s, 'psi_max')} | {ms(s, 'psi_p')} | {ms(s, 'phi_cs')} | {ms(s, 'n_cs', '{:.3f}')} | "
+                 f"{ms(s, 'I', '{:.1e}')} | "
                  f"{'-' if wall is None else f'{wall / 60:.1f}'} |")
     failed = [r for r in summary["rows"] if r.get("status", "").startswith("failed")]
     if failed:

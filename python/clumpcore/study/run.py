@@ -23,7 +23,7 @@ from ..shear import DirectShear, ShearConfig, make_shear_specimen, run_test
 from ..soils import PAPER_SOILS, SOIL_TABLE, check_preset, is_discs, preset
 from .figures import plot_study
 from .layout import PLAN_KEYS, finite, test_dir, write_json
-from .report import summarize, write_report, write_summary
+from .report import MEASURES, summarize, write_report, write_summary
 
 __all__ = ["run_study", "study_status"]
 
@@ -35,6 +35,7 @@ def _row(soil: str, seed: int, res: dict, drawn: dict | None) -> dict:
            "N": res["N"], "n": res["n_consolidated"], "height_mm": res["height_mm"],
            "phi_p": res["phi_p"], "psi_p": res["psi_p"], "phi_p_split": ex.get("phi_p_split_plane"),
            "ux_peak_mm": res["ux_peak_mm"], "I": res["inertial_reached"],
+           **{k: res.get(k) for k in MEASURES},
            "wall_s": float(sum(wall.values())) if wall else None}
     if drawn:
         row.update(drawn)

@@ -10,6 +10,7 @@ struct Wall {
   Vec2 velocity{0, 0};     // translation velocity (m/s)
   Vec2 moved{0, 0};        // displacement since it was added (m)
   Vec2 force{0, 0};        // total force the pebbles exert on it (N), last step
+  Vec2 force_above{0, 0};  // the part of it from bodies whose centre lies above the split (World::set_split)
   int contacts = 0;        // pebbles touching it, last step
   double stiffness = 0;    // sum over those contacts of kn + cn/dt (N/m): what a servo sees
   double friction = -1;    // this wall's Coulomb coefficient; < 0: the particle-wall material's

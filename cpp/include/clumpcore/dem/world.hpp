@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <optional>
@@ -66,6 +67,9 @@ struct Record {
   std::vector<double> time, kinetic, unbalanced, coordination, wall, wall_mean, servo_stress;
   std::vector<double> acc;   // running sums of the wall forces since the last sample
   long long acc_n = 0;
+  // with a split plane (World::set_split): per sample the interval mean of each wall's force
+  // from bodies above it (walls × 2) and the mass of those bodies at the sample; its running sums
+  std::vector<double> wall_above_mean, above_mass, acc_above;
   void clear();
 };
 
@@ -96,6 +100,12 @@ class World {
   /// One wall's friction coefficient (< 0: the particle-wall material's), e.g. smooth side
   /// walls beside a rough floor.
   void set_wall_friction(int wall, double friction);
+  /// A horizontal split plane at height y: each wall's force is also summed over the bodies
+  /// whose centre of mass lies above it (Wall::force_above; recorded as wall_above_mean with the
+  /// mass above, above_mass), so that what crosses the plane can be told from what the walls carry.
+  /// NaN: off (the default; nothing is summed).
+  void set_split(double y);
+  double split() const { return split_y_; }
   /// One wall's velocity from now on (finite).
   void set_wall_velocity(int wall, Vec2 velocity);
   /// A servo's target stress (>= 0), whether it acts, and its speed limit (> 0); unset fields
@@ -206,6 +216,7 @@ class World {
   bool domain_set_ = false, domain_user_ = false;
   Vec2 lo_{0, 0}, hi_{0, 0};
   double skin_ = 0;
+  double split_y_ = std::numeric_limits<double>::quiet_NaN();  // split plane (NaN: off)
   CellGrid grid_;
 
   // pebble–pebble neighbour list (a < b, sorted) and its per-pair results
