@@ -70,3 +70,18 @@ def test_bad_parameters():
     with pytest.raises(ValueError, match="D must be"):
         RosinRammler(-1, 2)
     assert cc.RosinRammler is RosinRammler
+
+
+def test_leftover_volume_is_reported():
+    """The volume the counting cannot place (less than one particle of the coarsest fraction) is
+    reported, and with it the counted solid adds up to the solid volume asked for."""
+    import math
+
+    from clumpcore.soils import preset
+
+    psd, _, ex = preset("WGLB")
+    f = fractions(psd, 30 * 14.4, 0.2, 200, 1.0, ex.get("d_cut_mm"))
+    placed = float((math.pi / 4 * f.size_mm ** 2 * f.count).sum())
+    assert placed / f.solid_volume_mm3 + f.leftover_fraction == pytest.approx(1.0, rel=1e-9)
+    assert 0.03 < f.leftover_fraction < 0.1           # WGLB at scale 0.3: its coarsest tail
+    assert f.leftover_fraction * f.solid_volume_mm3 < math.pi / 4 * f.size_mm[-1] ** 2

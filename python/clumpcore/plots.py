@@ -305,6 +305,12 @@ def plot_shear_curves(test, path, label: str | None = None, ux_max_mm: float | N
             label=f"smoothed over {r.smoothing_window_mm:.2f} mm")
     tp = np.tan(np.radians(r.phi_p))
     a1.plot([r.ux_peak_mm], [tp], "o", color="C3", label=f"peak: φp = {r.phi_p:.1f}°")
+    if "T_split_N" in c and getattr(r, "phi_mob", None) is not None:
+        split = moving_average(c["T_split_N"] / c["N_split_N"], k | 1)
+        a1.plot(c["ux_mm"], split, color="C1", lw=1.4, label="split plane, smoothed (the soil)")
+        lo, hi = (v * test.cfg.box[0] * 1e3 for v in test.cfg.mob_window)
+        a1.plot([lo, hi], [np.tan(np.radians(r.phi_mob))] * 2, color="C1", lw=3, alpha=0.6,
+                label=f"mobilised: φmob = {r.phi_mob:.1f}°")
     a1.set_ylabel("τ / σn")
     a1.legend(fontsize=7, loc="lower right")
     a1.grid(alpha=0.3)

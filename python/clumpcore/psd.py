@@ -137,6 +137,7 @@ class Fractions:
     solid_volume_mm3: float
     dropped_fraction: float = 0.0    # volume fraction of the curve below d_cut (not modelled)
     rule: str = field(default="")
+    leftover_fraction: float = 0.0   # solid volume left after the coarsest fraction (less than one of its particles)
 
     @property
     def N(self) -> int:
@@ -197,4 +198,5 @@ def fractions(psd, vessel_volume_mm3: float, porosity: float, k: int = 200,
         left -= n[i] * v[i]
     return Fractions(d, n, dv, solid, v0,
                      "size at the upper bound of each fraction (top: 1 - 1/(2k)); "
-                     "floor, leftover volume carried to the next coarser fraction")
+                     "floor, leftover volume carried to the next coarser fraction",
+                     leftover_fraction=float(left / solid) if solid > 0 else 0.0)

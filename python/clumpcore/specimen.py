@@ -139,6 +139,7 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
     rng.shuffle(d)
     n = len(d)
     info = {"N": n, "fractions": k, "rule": fr.rule, "dropped_fines_fraction": fr.dropped_fraction,
+            "leftover_fraction": fr.leftover_fraction,
             "vessel_mm": [w, h], "porosity": porosity, "seed": seed}
     if shape is None:
         circles = np.column_stack([np.zeros(n), np.zeros(n), d / 2])

@@ -34,6 +34,9 @@ class ShearConfig:
     # what the scene models
     mass_floor: float = setting(0.5, "bodies lighter than a disc of mass_floor x d50 weigh as much (0: off)",
                                 range=">= 0")
+    mass_floor_mm: float | None = setting(None, "the same floor as an absolute size: bodies lighter than a disc "
+                                          "of this diameter weigh as much, alike for every soil (overrides "
+                                          "mass_floor)", unit="mm", range="> 0", none="mass_floor x d50")
     d_cut_mm: float | None = setting(None, "drop fines below this size", unit="mm", range=">= 0",
                                      none="the preset's")
     small_ar: float | None = setting(None, "clumps smaller than small_d50 x d50 keep only the circles reaching "

@@ -72,13 +72,14 @@ class Stages:
         mu = c.mu_consolidate
         w.set_material("particle", modulus=c.modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
         w.set_material("wall", modulus=c.wall_modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
-        # mass floor: bodies lighter than a disc of mass_floor · d50 get that disc's mass
+        # mass floor: bodies lighter than a disc of mass_floor · d50 (or of mass_floor_mm) get that disc's mass
         d50 = self._d50_mm()
         area = spec.area                                  # mm², exact union per particle
         dens = np.full(spec.N, c.density)
         scaled = np.zeros(spec.N, bool)
-        if c.mass_floor > 0:
-            a_floor = math.pi / 4 * (c.mass_floor * d50) ** 2
+        floor_mm = c.mass_floor_mm if c.mass_floor_mm is not None else c.mass_floor * d50
+        if floor_mm > 0:
+            a_floor = math.pi / 4 * floor_mm ** 2
             scaled = area < a_floor
             dens[scaled] = c.density * a_floor / area[scaled]
         ids = w.add_specimen(spec, L, origin=(0.0, 0.0), gap=0.05, seed=c.seed, density=dens,
@@ -98,6 +99,9 @@ class Stages:
                          mass_floor_max_factor=float((dens / c.density).max()),
                          column_top_mm=top_pebble * 1e3, dt_rain=float(w.dt),
                          dropped_fines_fraction=float(spec.info.get("dropped_fines_fraction", 0.0) or 0.0),
+                         # the solid volume the size counting could not place (less than one
+                         # particle of the coarsest fraction): with a wide grading, a visible part
+                         leftover_fraction=float(spec.info.get("leftover_fraction", 0.0) or 0.0),
                          specimen_info=spec.info)
         return w
 
@@ -387,6 +391,7 @@ class Stages:
                    "mass_floor_bodies": self.info["mass_floor_bodies"],
                    "mass_floor_area_fraction": self.info["mass_floor_area_fraction"],
                    "dropped_fines_fraction": self.info["dropped_fines_fraction"],
+                   "leftover_fraction": self.info.get("leftover_fraction"),
                    "coordination_consolidated": self.info["coordination_consolidated"],
                    "guard": c.guard,
                    "cpu_s": {k: self.info.get(f"cpu_s_{k}") for k in ("prepare", "consolidate", "shear")},
