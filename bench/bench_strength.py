@@ -25,14 +25,15 @@ from clumpcore.soils import SOIL_TABLE, is_discs
 MEASURES = ("phi_mob", "phi_split_peak", "phi_p", "psi_max", "psi_p", "phi_cs", "n_consolidated")
 
 
-def one(out: str, soil: str, seed: int, scale: float, over: dict) -> dict:
+def one(out: str, soil: str, seed: int, scale: float, over: dict, library=None) -> dict:
     d = os.path.join(out, f"{soil}_seed{seed}")
     res = os.path.join(d, "results.json")
     if not os.path.exists(res):
         if os.path.isdir(os.path.join(d, "checkpoints")):
             DirectShear.resume(d, progress=False).run()
         else:
-            run_test(ShearConfig(preset=soil, scale=scale, seed=seed, **over), out=d, progress=False)
+            run_test(ShearConfig(preset=soil, scale=scale, seed=seed, **over), out=d, progress=False,
+                     library=library)
     with open(res) as f:
         r = json.load(f)
     row = {"soil": soil, "seed": seed, **{k: r.get(k) for k in MEASURES},
@@ -72,6 +73,7 @@ def main() -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--report", action="store_true", help="run nothing: the table of the tests done")
     ap.add_argument("--friction-side", type=float, default=None)
+    ap.add_argument("--library", help="clump library (default: the cached default library)")
     a = ap.parse_args()
     over = {} if a.friction_side is None else {"friction_side": a.friction_side}
     rows = []
@@ -80,7 +82,7 @@ def main() -> int:
         for soil in a.soils:
             if a.report and not os.path.exists(os.path.join(a.out, f"{soil}_seed{seed}", "results.json")):
                 continue
-            row = one(a.out, soil, seed, a.scale, over)
+            row = one(a.out, soil, seed, a.scale, over, a.library)
             rows.append(row)
             print(json.dumps(row), flush=True)
     print(json.dumps({"scale": a.scale, "tests": len(rows), "wall_s": round(time.time() - t0, 1), **summary(rows)}))
