@@ -19,6 +19,19 @@ class Peak:
     samples: int        # samples in the window
 
 
+def _samples(who: str, ux: np.ndarray, normal: np.ndarray, window: float, why: str) -> tuple:
+    """(median ux step, odd smoothing width in samples) of checked curves."""
+    if len(ux) < 3:
+        raise ValueError(f"{who}: need at least 3 samples, got {len(ux)}")
+    if not np.all(normal > 0):
+        raise ValueError(f"{who}: {why}")
+    step = float(np.median(np.diff(ux)))
+    if not step > 0:
+        raise ValueError(f"{who}: ux must increase")
+    k = max(1, int(round(window / step)))
+    return step, k + 1 - k % 2
+
+
 def peak(ux: np.ndarray, uy: np.ndarray, T: np.ndarray, P: np.ndarray, window: float,
          start: float = 0.0, end: float = np.inf) -> Peak:
     """φp and ψp. The ratio T/P is smoothed with a centred moving average ``window`` wide (in
@@ -26,15 +39,7 @@ def peak(ux: np.ndarray, uy: np.ndarray, T: np.ndarray, P: np.ndarray, window: f
     is the least-squares slope of uy against ux over the same window centred there. ux and uy
     are displacements (uy > 0: dilation)."""
     ux, uy, T, P = (np.asarray(a, float) for a in (ux, uy, T, P))
-    if len(ux) < 3:
-        raise ValueError(f"peak: need at least 3 samples, got {len(ux)}")
-    if not np.all(P > 0):
-        raise ValueError("peak: the normal force must be > 0 at every sample (the cap lost contact)")
-    step = float(np.median(np.diff(ux)))
-    if not step > 0:
-        raise ValueError("peak: ux must increase")
-    k = max(1, int(round(window / step)))
-    k += 1 - k % 2
+    step, k = _samples("peak", ux, P, window, "the normal force must be > 0 at every sample (the cap lost contact)")
     ratio = moving_average(T / P, k)
     ok = np.flatnonzero((ux >= start) & (ux <= end))
     if len(ok) == 0:
@@ -88,15 +93,7 @@ def strength(ux: np.ndarray, uy: np.ndarray, T_split: np.ndarray, N_split: np.nd
     ``mob_window``: (ux0, ux1) of the mobilised mean; ``cs_fraction``: the last fraction of the
     shear displacement whose means are the critical-state values."""
     ux, uy, T, N, n = (np.asarray(a, float) for a in (ux, uy, T_split, N_split, porosity))
-    if len(ux) < 3:
-        raise ValueError(f"strength: need at least 3 samples, got {len(ux)}")
-    if not np.all(N > 0):
-        raise ValueError("strength: the normal force across the split must be > 0 at every sample")
-    step = float(np.median(np.diff(ux)))
-    if not step > 0:
-        raise ValueError("strength: ux must increase")
-    k = max(1, int(round(window / step)))
-    k += 1 - k % 2
+    step, k = _samples("strength", ux, N, window, "the normal force across the split must be > 0 at every sample")
     mu = T / N
     smooth = moving_average(mu, k)
     rng = np.flatnonzero(ux <= peak_range)
