@@ -443,3 +443,34 @@ TEST_CASE("a wall's own friction overrides the particle-wall material's") {
   World w;
   CHECK_THROWS_AS(w.set_wall_friction(0, 0.3), InputError);
 }
+
+TEST_CASE("split plane: wall forces from the bodies above it, the rest from those below") {
+  Params p;
+  p.thickness = 1 * mm;
+  World w(p);
+  box(w, 6 * mm, 20 * mm);
+  for (int i = 0; i < 12; ++i) w.add_disc({(1 + 2 * (i % 3)) * mm, (1 + 2 * (i / 3)) * mm}, 0.9 * mm, rho);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd(0, 0.05);
+  for (int b = 0; b < w.n_bodies(); ++b) w.vel_[3 * b] = nd(rng), w.vel_[3 * b + 1] = nd(rng);
+  w.params().gravity = {0, -200};
+  w.touch();
+  w.set_split(-1.0);  // every body above: the whole of each wall's force
+  w.step(400);
+  for (const Wall& x : w.walls()) CHECK(x.force_above == x.force);
+  w.set_split(1.0);   // none above
+  w.step(1);
+  for (const Wall& x : w.walls()) CHECK(x.force_above.norm() == 0.0);
+  w.set_split(4 * mm);  // between: the part from bodies above, and the mass above recorded
+  w.record().every = 5;
+  w.step(50);
+  const Record& r = w.record();
+  CHECK(r.above_mass.size() == r.step.size());
+  CHECK(r.wall_above_mean.size() == 2 * w.walls().size() * r.step.size());
+  double m_above = 0;
+  for (int b = 0; b < w.n_bodies(); ++b)
+    if (w.pos_[3 * b + 1] > 4 * mm) m_above += w.mass_[b];
+  CHECK(r.above_mass.back() == doctest::Approx(m_above));
+  CHECK(m_above > 0);
+  CHECK_THROWS_AS(w.set_split(INFINITY), InputError);
+}
