@@ -2,6 +2,7 @@
 a short entry point whose links lead somewhere, and the examples exist for CI to run."""
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -39,3 +40,11 @@ def test_doc_links_resolve(page):
 def test_examples_are_there():
     ex = sorted((ROOT / "examples").glob("[0-9]*.py"))
     assert len(ex) >= 5 and (ROOT / "examples" / "run_all.sh").exists()
+
+
+def test_type_stub_matches_the_build():
+    """python/clumpcore/_core.pyi is what pybind11-stubgen makes of the built module."""
+    pytest.importorskip("pybind11_stubgen")
+    r = subprocess.run(["bash", str(ROOT / "scripts" / "stubs.sh"), "--check"], capture_output=True, text=True,
+                       env={**os.environ, "PYTHON": sys.executable})
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -429,6 +429,10 @@ class World:
         ...
     def set_servo(self, index: typing.SupportsInt | typing.SupportsIndex, target: typing.SupportsFloat | typing.SupportsIndex | None = None, active: bool | None = None, vmax: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
         ...
+    def set_split(self, y: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        A horizontal split plane at height y (m; NaN: off): wall forces are also summed over the bodies above it (wall_forces_above, record()['wall_above_mean'] with 'above_mass').
+        """
     def set_state(self, state: dict) -> None:
         """
         Restore a state from get_state() (checked field by field).
@@ -452,6 +456,8 @@ class World:
         (contacts, summed normal stiffness) per wall, last step
         """
     def wall_forces(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def wall_forces_above(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     def wall_moved(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
@@ -520,6 +526,9 @@ class World:
         """
         neighbour-list skin in use (m; chosen at the first step, 0 before)
         """
+    @property
+    def split(self) -> float:
+        ...
     @property
     def steps_done(self) -> int:
         ...
