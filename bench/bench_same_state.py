@@ -6,10 +6,13 @@
 A packed clump scene stepped on, a short GB direct shear test (its final state), and one grain
 measured and clumped; equal lines mean the two builds compute the same (bit for bit).
 """
-import json, tempfile
+import json
+import tempfile
+
 import clumpcore as cc
 from clumpcore import dem
 from clumpcore.shear import ShearConfig, run_test
+
 sc = dem.rain_scene(300, seed=1)
 dem.pack(sc.world)
 sc.world.step(2000)
