@@ -71,5 +71,5 @@ def cmd_study(a) -> int:
                   overrides=over, run_tests=not a.report_only, only=a.only)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
                       "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
-                                    for q in ("n", "phi_p", "psi_p")} for k, v in s["soils"].items()}}))
+                                    for q in ("phi_mob", "phi_p", "psi_max", "n")} for k, v in s["soils"].items()}}))
     return 0

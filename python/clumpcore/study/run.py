@@ -132,7 +132,8 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
                     rows.append(_row(soil, seed, json.load(f), drawn))
                 r = rows[-1]
                 _say(progress, f"    done in {(r['wall_s'] or 0) / 60:.1f} min: N {r['N']}, n {r['n']:.3f}, "
-                               f"phi_p {r['phi_p']:.1f}, psi_p {r['psi_p']:.1f}")
+                               f"phi_mob {_deg(r.get('phi_mob'))} (split plane), phi_p {r['phi_p']:.1f} (T/P), "
+                               f"psi_p {r['psi_p']:.1f}")
             except (dem.SimulationError, ValueError) as e:
                 write_json(err_path, {"error": f"{type(e).__name__}: {e}",
                                        "traceback": traceback.format_exc()})
@@ -194,6 +195,10 @@ def study_status(out: str) -> dict:
     return {"out": out, "plan": {k: plan.get(k) for k in PLAN_KEYS}, "version": plan.get("version"),
             "tests": tests, "tests_total": len(tests), **{k.replace(" ", "_"): v for k, v in count.items()},
             "wall_s_done": round(sum(t["wall_s"] for t in tests if t["state"] == "done"), 1)}
+
+
+def _deg(v) -> str:
+    return "n/a" if v is None else f"{v:.1f}"
 
 
 def _say(progress, msg: str) -> None:
