@@ -15,6 +15,8 @@ add_library(clumpcore_core STATIC
   src/dem/servo.cpp
   src/dem/grid.cpp
   src/dem/world.cpp
+  src/dem/measures.cpp
+  src/dem/step_size.cpp
   src/dem/state.cpp
 )
 target_include_directories(clumpcore_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -497,10 +497,22 @@ def test_split_attribution_sums_to_the_walls_forces():
     assert (y > 2.2e-3).any() and (y < 2.2e-3).any()
     h = w.history()
     assert h["wall_force_above_mean"].shape == h["wall_force_mean"].shape
-    assert h["above_mass"] == pytest.approx(np.full(len(h["step"]), h["above_mass"][-1]), rel=0.5)
-    # the split leaves the dynamics alone: the same steps without it reach the same state
-    w2 = dem.World(thickness=1e-3, safety=0.2, density=2650.0)
-    assert w2.split != w2.split       # NaN: off by default
+    # the last sample is the last step's: the mass of the bodies whose centre is above the split
+    assert h["above_mass"][-1] == pytest.approx(float(w.masses[y > 2.2e-3].sum()), rel=1e-12)
+    assert dem.World().split != dem.World().split       # NaN: off by default
+
+
+def test_split_plane_leaves_the_dynamics_alone():
+    """The attribution only sums: the same scene stepped with and without a split plane reaches
+    the same state, bit for bit."""
+    hashes = []
+    for split in (None, 2.2e-3):
+        sc = dem.rain_scene(60, seed=4)
+        if split is not None:
+            sc.world.set_split(split)
+        sc.world.step(3000)
+        hashes.append(sc.world.state_hash())
+    assert hashes[0] == hashes[1]
 
 
 def dict_params(w, **kw):
