@@ -102,7 +102,7 @@ def test_force_balance_of_the_halves(sheared):
     c = ds.curves
     past = c["ux_mm"] > 0.2 * c["ux_mm"][-1]
     # the halves' horizontal forces differ by the specimen's momentum change only
-    rel = np.abs(c["T_N"][past] - c["T_lower_N"][past]).mean() / np.abs(c["T_N"][past]).mean()
+    rel = np.abs(c["T_box_N"][past] - c["T_lower_N"][past]).mean() / np.abs(c["T_box_N"][past]).mean()
     assert rel < 0.05
     assert ds.result.force_balance < 0.05
     sigma = c["sigma_kPa"][past]
@@ -524,16 +524,21 @@ def dict_params(w, **kw):
 
 def test_frictionless_side_walls_split_plane_normal_force(tmp_path):
     """With frictionless side walls the side walls carry no vertical load, so the normal force
-    across the split is the cap's plus the upper half's weight, and the friction read on the
-    split plane equals atan(T_split / P) within 0.5 deg."""
+    across the split is the cap's plus the upper half's weight, and the paper's T/P (T: the
+    upper half's horizontal load, each wall contact attributed to the half its body is in)
+    equals the friction read on the split plane within 0.5 deg. The box walls' total (lower
+    bodies at the upper walls' tips and under the upper gap plate counted in) does not: at this
+    small box it reads tens of degrees more, which is what the attribution removes."""
     cfg = disc_cfg(friction_side=0.0, samples=120)
     ds = run_test(cfg, out=str(tmp_path / "t"), progress=False)
     c, r = ds.curves, ds.result
     assert r.extra["split_attribution"] == "bodies"
+    assert abs(r.phi_p - r.phi_split_peak) < 0.5
+    assert r.extra["phi_p_box_walls"] > r.phi_p + 5.0
     win = r.smoothing_window_mm
     reach = cfg.peak_range_fraction * cfg.box[0] * 1e3
     on_p = peak(c["ux_mm"], c["uy_mm"], c["T_split_N"], c["P_N"], win, end=reach).phi_p
-    assert abs(on_p - r.phi_split_peak) < 0.5
+    assert on_p == pytest.approx(r.phi_p, abs=1e-9)
     assert r.phi_mob is not None and r.phi_cs is not None and 0 < r.n_cs < 0.5
     # every measure is from the same curves: the mobilised friction lies under the peak
     assert r.phi_mob <= r.phi_split_peak + 1e-9

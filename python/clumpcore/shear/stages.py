@@ -316,7 +316,9 @@ class Stages:
         ux = h["wall_moved"][:, box.bottom, 0] - self.info["ux0"]
         uy = h["wall_moved"][:, box.cap, 1] - self.info["uy0"]
         fm = h["wall_force_mean"]
-        T_up = fm[:, box.upper + [box.cap], 0].sum(axis=1)
+        # the horizontal force on the upper box's walls from every body touching them (lower-half
+        # bodies pressing on the tips of the upper walls and dragging the upper gap plate included)
+        T_box = fm[:, box.upper + [box.cap], 0].sum(axis=1)
         T_low = -fm[:, box.lower, 0].sum(axis=1)
         P = fm[:, box.cap, 1]
         t = w.params.thickness
@@ -330,16 +332,20 @@ class Stages:
             fa = h["wall_force_above_mean"]
             T_split = fa[:, :, 0].sum(axis=1)
             N_split = fa[:, :, 1].sum(axis=1) + h["above_mass"] * GRAVITY
+            # the paper's T: the horizontal load of the upper half, every wall contact attributed
+            # to the half its body is in (so the lower half's bodies at the upper walls' tips and
+            # under the upper gap plate are not in it); P stays the cap's force
+            T_up = T_split
             attribution = "bodies"
         else:
             # a test recorded before 0.10.0: the cap's force, plus what the upper side walls'
             # friction adds as the upper half's particles rise along them, plus their weight
             side = box.upper[:2]
-            T_split = T_up
+            T_up = T_split = T_box
             N_split = P + fm[:, side, 1].sum(axis=1) + float(w.masses.sum()) * GRAVITY * 0.5
             attribution = "walls"
         self.curves = {"step": h["step"], "time": h["time"], "ux_mm": ux * 1e3, "uy_mm": uy * 1e3,
-                       "T_N": T_up, "T_lower_N": T_low, "P_N": P, "N_split_N": N_split, "T_split_N": T_split,
+                       "T_N": T_up, "T_box_N": T_box, "T_lower_N": T_low, "P_N": P, "N_split_N": N_split, "T_split_N": T_split,
                        "sigma_kPa": P / (box.length * t) / 1e3, "tau_kPa": T_up / (box.length * t) / 1e3,
                        "porosity": n_curve,
                        "coordination": h["coordination"], "kinetic_J": h["kinetic"],
@@ -366,7 +372,7 @@ class Stages:
             band = self._band_thickness(self._band_pos, w.positions[:, :2], d50)
         sigma_mean = float(np.mean(sigma[len(sigma) // 2:]))
         I_reached = v / c.band_d50 * math.sqrt(c.density / sigma_mean)
-        fb = float(np.median(np.abs(T_up - T_low)) / max(np.median(np.abs(T_up)), 1e-30))
+        fb = float(np.median(np.abs(T_box - T_low)) / max(np.median(np.abs(T_box)), 1e-30))
         self.result = ShearResult(
             phi_p=pk.phi_p, psi_p=pk.psi_p, ux_peak_mm=pk.ux * 1e3,
             n_consolidated=self.info["n_consolidated"], height_mm=self.info["height_mm"],
@@ -383,6 +389,7 @@ class Stages:
             peak_rule=(f"maximum of the ratio smoothed over {pk.window * 1e3:.3g} mm (a centred moving average) "
                        f"for ux <= {reach * 1e3:.3g} mm ({c.peak_range_fraction:g} x the box length)"),
             extra={"phi_p_split_plane": pk_split.phi_p if pk_split else None,
+                   "phi_p_box_walls": peak(ux, uy, T_box, P, win, start=0.0, end=reach).phi_p,
                    "split_attribution": attribution,
                    "mob_window_mm": [f * box.length * 1e3 for f in c.mob_window],
                    "cs_window_mm": [v_ * 1e3 for v_ in st.cs_window] if st else None,
