@@ -80,6 +80,7 @@ void bind_params(pyb::module_& m) {
       .def_readwrite("dt", &dem::Params::dt)
       .def_readwrite("skin", &dem::Params::skin)
       .def_readwrite("local_damping", &dem::Params::local_damping)
+      .def_readwrite("drag", &dem::Params::drag)
       .def_readwrite("max_overlap", &dem::Params::max_overlap)
       .def_readwrite("guard", &dem::Params::guard)
       .def_readwrite("threads", &dem::Params::threads)
@@ -116,7 +117,7 @@ void bind_world_scene(WorldClass& c) {
           const dem::Params& o = w.params();
           const bool threads_only = p.thickness == o.thickness && p.gravity == o.gravity &&
                                     p.safety == o.safety && p.wall_safety == o.wall_safety && p.dt == o.dt &&
-                                    p.skin == o.skin && p.local_damping == o.local_damping &&
+                                    p.skin == o.skin && p.local_damping == o.local_damping && p.drag == o.drag &&
                                     p.max_overlap == o.max_overlap && p.guard == o.guard;
           w.params() = p;
           if (!threads_only) w.touch();

@@ -123,8 +123,11 @@ void World::visit_state(F& f) {
   }
   std::vector<double> pg{params_.guard, guard_valid_ ? 1.0 : 0.0};
   f.optional_real("params_guard", pg, 2, 0.0);  // before 0.6.0: no guard
+  std::vector<double> pd{params_.drag};
+  f.optional_real("params_drag", pd, 1, 0.0);   // before 0.11.0: no drag
   if (!saving) {
     params_.guard = pg[0], guard_valid_ = pg[1] != 0;
+    params_.drag = pd[0];
     params_.check();
   }
   std::vector<double> mpp, mpw;

@@ -147,10 +147,11 @@ void World::update_guard() {
     if (!(lam > 0)) continue;
     const Eigen::Vector3d v = es.eigenvectors().col(2);
     const double omega = std::sqrt(lam);
-    // scaling the inertia by s divides ω by √s and ζ by √s: find the smallest stable s
+    // scaling the inertia by s divides ω by √s; the dashpots damp the scaled mass (world.cpp),
+    // so they grow by √s and ζ stays: find the smallest stable s
     const double zeta = std::max(0.0, v.dot(scaled(C, sm, si) * v)) / (2 * omega);
     auto stable = [&](double s) {
-      return dt_ <= params_.guard * dem::critical_step(omega / std::sqrt(s), zeta / std::sqrt(s));
+      return dt_ <= params_.guard * dem::critical_step(omega / std::sqrt(s), zeta);
     };
     if (stable(1.0)) continue;
     double lo = 1.0, hi = 2.0;

@@ -80,6 +80,7 @@ void Params::check() const {
   if (!(skin >= 0) || !std::isfinite(skin)) throw InputError("skin must be >= 0 (0: automatic)");
   if (!(local_damping >= 0 && local_damping < 1))
     throw InputError("local_damping must be in [0, 1)");
+  if (!(drag >= 0 && std::isfinite(drag))) throw InputError("drag must be finite and >= 0 (1/s)");
   if (!(max_overlap > 0 && max_overlap <= 1)) throw InputError("max_overlap must be in (0, 1]");
   if (!(guard >= 0 && guard <= 1))
     throw InputError("stability guard must be in [0, 1] (0: off; a body is scaled when its fastest mode "
@@ -461,7 +462,8 @@ void World::contact_forces(double h) {
     const double vx = (V[3 * j] - V[3 * j + 2] * by) - (V[3 * i] - V[3 * i + 2] * ay);
     const double vy = (V[3 * j + 1] + V[3 * j + 2] * bx) - (V[3 * i + 1] + V[3 * i + 2] * ax);
     const double vn = vx * nx + vy * ny, vt = -vx * ny + vy * nx;
-    const double mi = mass_[i], mj = mass_[j];
+    // the dashpots damp the mass the body moves with: the guard's scaled one where it scales
+    const double mi = mass_[i] * stab_[i], mj = mass_[j] * stab_[j];
     const double kn = kn_pebbles(mp, t, rp, rq);
     const ContactForce f = linear_contact(mp, kn, mi * mj / (mi + mj), overlap, vn, vt, h, pp_shear_[k]);
     const double fx = f.fn * nx - f.ft * ny, fy = f.fn * ny + f.ft * nx;  // on j
@@ -497,10 +499,11 @@ void World::contact_forces(double h) {
     const double kn = kn_wall(mw, t);
     Material mk = mw;
     if (wl.friction >= 0) mk.friction = wl.friction;
-    const ContactForce f = linear_contact(mk, kn, mass_[i], overlap, vn, vt, h, pw_shear_[k]);
+    const double mi = mass_[i] * stab_[i];
+    const ContactForce f = linear_contact(mk, kn, mi, overlap, vn, vt, h, pw_shear_[k]);
     const double fx = f.fn * nx - f.ft * ny, fy = f.fn * ny + f.ft * nx;  // on the pebble
     // the servo's view of this contact: force change per unit wall displacement in one step
-    const double cn = 2.0 * mw.beta_n * std::sqrt(mass_[i] * kn);
+    const double cn = 2.0 * mw.beta_n * std::sqrt(mi * kn);
     out[0] = fx, out[1] = fy, out[2] = crs(bx, by, fx, fy), out[3] = kn + (h > 0 ? cn / h : 0.0);
     pw_touch_[k] = 1;
   }
@@ -548,10 +551,15 @@ void World::fail_overlap(int k, bool wall) const {
 void World::body_forces() {
   const int n = n_bodies();
   const Vec2 g = params_.gravity;
-  const double ld = params_.local_damping;
+  const double ld = params_.local_damping, drag = params_.drag;
 #pragma omp parallel for schedule(static) num_threads(nthreads()) if (par_)
   for (int b = 0; b < n; ++b) {
     double fx = mass_[b] * g.x(), fy = mass_[b] * g.y(), tz = 0;
+    if (drag > 0) {
+      // a viscous background (a settling fluid): terminal speed |g| / drag for every body alike
+      fx -= drag * mass_[b] * vel_[3 * b], fy -= drag * mass_[b] * vel_[3 * b + 1];
+      tz -= drag * inertia_[b] * vel_[3 * b + 2];
+    }
     for (int e = inc_first_[b]; e < inc_first_[b + 1]; ++e) {
       if (e + kAhead < inc_first_[n]) prefetch(&pp_out_[4 * (inc_[e + kAhead] >> 1)]);
       const int code = inc_[e], k = code >> 1;

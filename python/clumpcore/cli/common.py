@@ -2,6 +2,7 @@
 roundness-parameter and image-reading options."""
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import re
@@ -91,3 +92,26 @@ def read_inputs(a, what: str):
     if not gs.grains:
         raise ValueError(f"no grain to {what} in the input (see the skipped lines above)")
     return gs
+
+
+@contextlib.contextmanager
+def dask_executor(address: str | None, timeout: float, what: str):
+    """A concurrent.futures-style executor on the Dask cluster at ``address`` (None: yields
+    None), with one clean line when Dask is missing or the scheduler cannot be reached."""
+    if not address:
+        yield None
+        return
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError("--scheduler needs Dask: pip install 'dask[distributed]'") from None
+    try:
+        client = Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as e:
+        raise ValueError(f"--scheduler {address}: cannot reach the Dask scheduler ({e})") from None
+    try:
+        print(f"{what} on the Dask cluster at {address} ({len(client.scheduler_info()['workers'])} workers)",
+              file=sys.stderr)
+        yield client.get_executor()
+    finally:
+        client.close()

@@ -18,7 +18,7 @@ from ..plots import (
 from ..sampling import supply
 from ..shape import params
 from ..specimen import PRESETS, preset
-from .common import check_output_dir, check_output_file, param_overrides, reason_class
+from .common import check_output_dir, check_output_file, dask_executor, param_overrides, reason_class
 
 
 def cmd_library(a) -> int:
@@ -32,28 +32,12 @@ def cmd_library(a) -> int:
             print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
                   f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
         check_output_file(a.path, "library path")
-        executor, client = None, None
-        if a.scheduler:
-            try:
-                from distributed import Client
-            except ImportError:
-                raise ValueError("--scheduler needs Dask: pip install 'dask[distributed]'") from None
-            try:
-                client = Client(a.scheduler, timeout=a.scheduler_timeout)
-            except (OSError, TimeoutError) as e:
-                raise ValueError(f"--scheduler {a.scheduler}: cannot reach the Dask scheduler ({e})") from None
-            executor = client.get_executor()
-            print(f"building on the Dask cluster at {a.scheduler} "
-                  f"({len(client.scheduler_info()['workers'])} workers)", file=sys.stderr)
-        try:
+        with dask_executor(a.scheduler, a.scheduler_timeout, "building") as executor:
             lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
                                      seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
                                      edge_margin=a.edge_margin, pattern=a.glob, min_d_px=a.min_d_px,
                                      shape_check=a.shape_check, executor=executor,
                                      roundness=params(**param_overrides(a)))
-        finally:
-            if client is not None:
-                client.close()
         rej = lib.rejected()
         if lib.shape_measured():
             miss = lib.shape_misses()

@@ -211,6 +211,10 @@ class StudyRun:
     only: list | None = setting(None, "run (or continue) only these soils' tests this time; the plan, summary and "
                                 "report still cover every soil of the study", type=str, nargs="+",
                                 choices=tuple(PRESETS), none="every soil")
+    scheduler: str | None = setting(None, "run the tests as tasks on a Dask distributed cluster (e.g. "
+                                    "tcp://host:8786; the study folder on a file system the workers share)",
+                                    type=str, metavar="ADDRESS", none="one test after another here")
+    scheduler_timeout: float = setting(30.0, "seconds to wait for the scheduler", unit="s", range="> 0")
 
 
 @dataclass

@@ -11,7 +11,7 @@ from ..plots import (
 from ..settings import given
 from ..shear import DirectShear, ShearConfig, run_test
 from ..study import run_study, study_status
-from .common import check_output_dir
+from .common import check_output_dir, dask_executor
 from .options import STUDY_OWN
 
 
@@ -67,8 +67,9 @@ def cmd_study(a) -> int:
     check_output_dir(a.out, "--out")
     if a.report_only and not a.resume:
         raise ValueError("--report-only works on an existing study: add --resume")
-    s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
-                  overrides=over, run_tests=not a.report_only, only=a.only)
+    with dask_executor(a.scheduler, a.scheduler_timeout, "running the tests") as executor:
+        s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
+                      overrides=over, run_tests=not a.report_only, only=a.only, executor=executor)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
                       "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
                                     for q in ("phi_mob", "phi_p", "psi_max", "n")} for k, v in s["soils"].items()}}))

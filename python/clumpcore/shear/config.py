@@ -32,11 +32,15 @@ class ShearConfig:
     thickness_mm: float = setting(1.0, "out-of-plane thickness", unit="mm", range="> 0")
     porosity: float = setting(0.2, "specimen volume: the box at this porosity (paper: 0.2)", range="(0, 1)")
     # what the scene models
-    mass_floor: float = setting(0.5, "bodies lighter than a disc of mass_floor x d50 weigh as much (0: off)",
-                                range=">= 0")
-    mass_floor_mm: float | None = setting(None, "the same floor as an absolute size: bodies lighter than a disc "
-                                          "of this diameter weigh as much, alike for every soil (overrides "
-                                          "mass_floor)", unit="mm", range="> 0", none="mass_floor x d50")
+    mass_floor_mm: float = setting(0.4, "bodies lighter than a disc of this diameter weigh as much (it sets the "
+                                   "time step; one size for every soil, so every soil's grains are treated "
+                                   "alike; 0: off)", unit="mm", range=">= 0")
+    mass_floor: float | None = setting(None, "the floor relative to the soil's d50 instead: bodies lighter than "
+                                       "a disc of mass_floor x d50 weigh as much (before 0.11.0: 0.5)",
+                                       range=">= 0", none="the absolute floor mass_floor_mm")
+    box_grains: float = setting(6.0, "the box height must be at least this many times the largest grain's "
+                                "diameter (ASTM D3080 asks 6; 0: no check); a smaller box is refused, naming "
+                                "the scale that fits", range=">= 0")
     d_cut_mm: float | None = setting(None, "drop fines below this size", unit="mm", range=">= 0",
                                      none="the preset's")
     small_ar: float | None = setting(None, "clumps smaller than small_d50 x d50 keep only the circles reaching "
@@ -67,6 +71,10 @@ class ShearConfig:
     # preparation
     rain_gravity: float = setting(100.0, "gravity boost while raining", unit="g", range="> 0")
     rain_damping: float = setting(0.0, "local damping while raining (it slows the fall)", range="[0, 1)")
+    deposit_speed: float | None = setting(None, "gentle deposition: the bodies fall through a viscous background at "
+                                          "this terminal speed, so every body of every soil lands with at most "
+                                          "the same energy per unit mass, v^2/2, whatever the column's height",
+                                          unit="m/s", range="> 0", none="off: free fall under rain_gravity")
     rain_energy: float = setting(0.01, "raining ends when KE < this x M g_rain H/2", range="> 0")
     rain_settle_checks: int = setting(25, "... or when KE has stayed that low for this many checks", range=">= 1")
     rain_skin: float = setting(3.0, "largest neighbour-list skin while raining, x the engine's", range="> 0")

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 from ..library.default import open_library_for
 from ..soils import check_preset, preset
 from ..specimen import make_specimen
@@ -23,7 +25,36 @@ def make_shear_specimen(cfg: ShearConfig, lib=None):
                          disc_rs=cfg.disc_rs)
     if spec.N == 0:
         raise ValueError(f"the {L:.3g} x {H:.3g} mm box holds no particle of {cfg.preset} (raise scale)")
+    check_box(cfg, spec)
     return spec, psd
+
+
+class BoxTooSmall(ValueError):
+    """The box is too low for the specimen's largest grain (``scale_needed``: the scale that fits)."""
+
+    def __init__(self, msg: str, scale_needed: float):
+        super().__init__(msg)
+        self.scale_needed = scale_needed
+
+
+def largest_grain_mm(spec) -> float:
+    """The equal-area diameter of the specimen's largest grain (mm)."""
+    return float(2 * np.sqrt(np.max(spec.area) / np.pi)) if spec.N else 0.0
+
+
+def check_box(cfg: ShearConfig, spec) -> None:
+    """Refuse a box lower than ``box_grains`` x the largest grain (BoxTooSmall naming the scale
+    that fits: the largest grain is the size of the coarsest fraction, which does not grow with
+    the box)."""
+    if not cfg.box_grains > 0:
+        return
+    d = largest_grain_mm(spec)
+    H = cfg.box_mm[1] * cfg.scale
+    if H < cfg.box_grains * d:
+        need = cfg.box_grains * d / cfg.box_mm[1]
+        raise BoxTooSmall(f"{cfg.preset}: its largest grain ({d:.3g} mm) is more than 1/{cfg.box_grains:g} of the "
+                          f"box height ({H:.3g} mm at scale {cfg.scale:g}); shear it at scale >= {need:.3g} "
+                          f"(or lower box_grains, --box-grains, knowing that the box then sets the result)", need)
 
 
 def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: bool = False,

@@ -37,6 +37,9 @@ class Stages:
         """Switch the placed world to raining: rain_gravity x g, rain_damping, rain_skin."""
         p = self.world.params
         p.gravity, p.local_damping = (0.0, -GRAVITY * self.cfg.rain_gravity), self.cfg.rain_damping
+        if self.cfg.deposit_speed is not None:
+            # a viscous background: terminal speed deposit_speed under the raining gravity
+            p.drag = GRAVITY * self.cfg.rain_gravity / self.cfg.deposit_speed
         # falling bodies use a short skin up in a few steps: a longer one rebuilds the lists
         # less often for a few more listed pairs (bench/bench_rain.py); _rain adapts it
         self.info.update(taken_rain=0, rain_peak_ke=0.0, rain_low_checks=0, skin_auto=float(self.world.skin_used))
@@ -72,12 +75,12 @@ class Stages:
         mu = c.mu_consolidate
         w.set_material("particle", modulus=c.modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
         w.set_material("wall", modulus=c.wall_modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
-        # mass floor: bodies lighter than a disc of mass_floor · d50 (or of mass_floor_mm) get that disc's mass
+        # mass floor: bodies lighter than a disc of mass_floor_mm (or of mass_floor x d50) get that disc's mass
         d50 = self._d50_mm()
         area = spec.area                                  # mm², exact union per particle
         dens = np.full(spec.N, c.density)
         scaled = np.zeros(spec.N, bool)
-        floor_mm = c.mass_floor_mm if c.mass_floor_mm is not None else c.mass_floor * d50
+        floor_mm = c.mass_floor * d50 if c.mass_floor is not None else c.mass_floor_mm
         if floor_mm > 0:
             a_floor = math.pi / 4 * floor_mm ** 2
             scaled = area < a_floor
@@ -115,8 +118,23 @@ class Stages:
         scale = float(w.masses.sum()) * GRAVITY * c.rain_gravity * 0.5 * H
         v_impact = math.sqrt(2 * GRAVITY * c.rain_gravity * H)
 
+        gentle = c.deposit_speed is not None
+        t_start = self.info.setdefault("rain_t0", float(w.time))
+
         def landed():
             self._adapt_rain_skin()
+            if gentle:
+                # through the viscous background every falling body moves at about the terminal
+                # speed once 1/drag has passed several times: the pile is down when none is
+                # faster than 2 % of it
+                v = w.velocities
+                vmax = float(np.max(np.hypot(v[:, 0], v[:, 1]))) if len(v) else 0.0
+                self.info["rain_peak_speed"] = max(self.info.get("rain_peak_speed", 0.0), vmax)
+                if float(w.time) - t_start > 5.0 / w.params.drag and vmax < 0.02 * c.deposit_speed:
+                    self.info["rain_end"] = (f"at rest: no body faster than 2 % of the terminal speed "
+                                             f"{c.deposit_speed:g} m/s")
+                    return True
+                return False
             ke = w.kinetic_energy()
             self.info["rain_peak_ke"] = max(self.info["rain_peak_ke"], ke)
             if not (self.info["rain_peak_ke"] > 10 * c.rain_energy * scale and ke < c.rain_energy * scale):
@@ -142,12 +160,14 @@ class Stages:
 
         def state():
             v = w.velocities
+            if gentle:
+                return f"fastest body {float(np.max(np.hypot(v[:, 0], v[:, 1]))) / (0.02 * c.deposit_speed):.3g} x its limit"
             return (f"KE {w.kinetic_energy() / (c.rain_energy * scale):.3g} x the end level, fastest body "
                     f"{float(np.max(np.hypot(v[:, 0], v[:, 1]))) / (0.02 * v_impact):.3g} x its limit")
 
         steps = self._until(landed, "rain", "prepare", state)
         p = w.params
-        p.gravity, p.skin = (0.0, -GRAVITY), 0.0     # the engine's own skin from here on
+        p.gravity, p.skin, p.drag = (0.0, -GRAVITY), 0.0, 0.0     # the engine's own skin from here on
         w.params = p
         self._check_escapes(0.0, self.box.top)
         self.info["steps_prepare"] = steps
@@ -288,8 +308,12 @@ class Stages:
             self.consolidate()
         if self.stage in ("consolidated", "shearing"):
             self.shear()
-        elif self.stage == "sheared" and self.result is None:
-            self._finish()
+        elif self.stage == "sheared":
+            if self.result is None:
+                self._finish()
+            # stopped after the last checkpoint, before (or while) writing the results
+            if self.out is not None and not os.path.exists(os.path.join(self.out, "results.json")):
+                self.write_outputs()
         return self.result
 
     def _guard_stats(self, stage: str) -> dict:

@@ -49,7 +49,8 @@ def plot_study(out: str, summary: dict, lib=None, specimens: dict | None = None)
     where the caller has them (the others are drawn from ``lib``)."""
     plan = summary["plan"]
     soils = [s for s in plan["soils"]]
-    seeds = list(range(plan["seeds"]))
+    n = plan["seeds"]
+    seeds = list(range(max(n.values()) if isinstance(n, dict) else int(n)))   # test_curves skips those not run
     colors = dict(zip(PAPER_SOILS, colormaps["tab10"].colors))
 
     # Fig. 14: target and drawn PSD, R and S (seed 0 specimens)

@@ -8,10 +8,12 @@ current after every test, and at the end draws the paper's figures and writes ``
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
 import traceback
+from concurrent.futures import as_completed
 
 import numpy as np
 
@@ -19,7 +21,7 @@ from .. import dem
 from .._version import __version__
 from ..library.default import open_library_for
 from ..sampling import supply
-from ..shear import DirectShear, ShearConfig, make_shear_specimen, run_test
+from ..shear import BoxTooSmall, DirectShear, ShearConfig, make_shear_specimen, run_test
 from ..soils import PAPER_SOILS, SOIL_TABLE, check_preset, is_discs, preset
 from .figures import plot_study
 from .layout import PLAN_KEYS, finite, test_dir, write_json
@@ -50,9 +52,38 @@ def _drawn_stats(spec) -> dict:
             "D50_drawn": float(spec.d[order][np.searchsorted(v, 0.5 * v[-1])])}
 
 
-def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=None,
+def _run_one(cfg: ShearConfig | None, d: str, library_path: str | None) -> dict:
+    """One test of a study in its folder (started, or continued from its checkpoints): a task
+    that runs where it is sent (this process, or a Dask worker sharing the file system).
+    Returns {"results": ...} or {"error": ..., "traceback": ...}."""
+    os.makedirs(d, exist_ok=True)
+    try:
+        if os.path.isdir(os.path.join(d, "checkpoints")) and os.listdir(os.path.join(d, "checkpoints")):
+            run_test(None, out=d, resume=True, progress=False)
+        else:
+            run_test(cfg, out=d, library=library_path, progress=False)
+        with open(os.path.join(d, "results.json")) as f:
+            return {"results": json.load(f)}
+    except (dem.SimulationError, ValueError) as e:
+        return {"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
+
+
+def soil_scale(soil: str, scale: float, overrides: dict, lib) -> tuple:
+    """(scale, specimen, psd) for ``soil``: the study's scale, or the smallest (to 0.01) at which
+    the box is at least box_grains x its largest grain high (``BoxTooSmall``)."""
+    for _ in range(4):
+        cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=0, **overrides)
+        try:
+            spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
+            return scale, spec, psd
+        except BoxTooSmall as e:
+            scale = math.ceil(e.scale_needed * 1.01 * 100) / 100
+    raise ValueError(f"{soil}: no box scale fits its largest grain")
+
+
+def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
               resume: bool = False, progress: bool | None = None, overrides: dict | None = None,
-              figures: bool = True, run_tests: bool = True, only=None) -> dict:
+              figures: bool = True, run_tests: bool = True, only=None, executor=None) -> dict:
     """Run the paper's soils (dense: friction 0 to consolidate, 0.5 to shear; 100 kPa), every
     soil for seed 0 first, then seed 1, ..., so a partial study already covers every soil.
 
@@ -68,13 +99,20 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
     soils = list(PAPER_SOILS if soils is None else soils)
     for s in soils:
         check_preset(s)
-    if int(seeds) < 1:
+    if isinstance(seeds, dict):
+        if set(seeds) != set(soils) or any(int(v) < 1 for v in seeds.values()):
+            raise ValueError(f"seeds per soil must give every soil ({', '.join(soils)}) at least 1, got {seeds}")
+        seeds = {k: int(seeds[k]) for k in soils}
+    elif int(seeds) < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
+    else:
+        seeds = int(seeds)
+    n_seeds = (lambda soil: seeds[soil]) if isinstance(seeds, dict) else (lambda soil: seeds)
     overrides = dict(overrides or {})
     bad = set(overrides) - {f for f in ShearConfig.__dataclass_fields__} | ({"preset", "seed"} & set(overrides))
     if bad:
         raise ValueError(f"not a per-study test setting: {', '.join(sorted(bad))}")
-    plan = {"scale": float(scale), "seeds": int(seeds), "soils": soils, "overrides": overrides}
+    plan = {"scale": float(scale), "seeds": seeds, "soils": soils, "overrides": overrides}
     if only is not None:
         only = list(only)
         if not only or set(only) - set(soils):
@@ -83,6 +121,8 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
     ShearConfig(scale=scale, **overrides)            # every setting checked before anything runs
     os.makedirs(out, exist_ok=True)
     plan_path = os.path.join(out, "plan.json")
+    if resume and not run_tests and not os.path.exists(plan_path):
+        raise ValueError(f"{out}: no study here (no plan.json) to report on")
     if os.path.exists(plan_path):
         with open(plan_path) as f:
             old = json.load(f)
@@ -91,57 +131,73 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
         if {k: old.get(k) for k in PLAN_KEYS} != plan:
             raise ValueError(f"{out} holds a study with other settings ({ {k: old.get(k) for k in PLAN_KEYS} }); "
                              "resume it with those, or choose another folder")
-    write_json(plan_path, plan | {"version": __version__})
-
     lib, own = open_library_for(soils, library, progress)
-    rows = []
+    rows = {}
     first = {}   # soil: its seed-0 specimen
     t0 = time.time()
     try:
+        # the box of each soil: the study's scale, or larger where its largest grain needs it
+        scales = {}
+        for soil in soils:
+            scales[soil], first[soil], _ = soil_scale(soil, float(scale), overrides, lib)
+        write_json(plan_path, plan | {"version": __version__, "soil_scales": scales})
         supply_rep = _supply(lib, soils) if lib is not None else {}
         write_json(os.path.join(out, "supply.json"), supply_rep)
-        jobs = [(soil, seed) for seed in range(int(seeds)) for soil in soils]
+        jobs = [(soil, seed) for seed in range(max(n_seeds(s) for s in soils)) for soil in soils
+                if seed < n_seeds(soil)]
         to_run = set(soils if only is None else only) if run_tests else set()
+        pending = []
         for i, (soil, seed) in enumerate(jobs):
             d = test_dir(out, soil, seed)
-            cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=seed, **overrides)
-            spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
-            if seed == 0:
-                first[soil] = spec          # drawn once: the figures show these
+            cfg = ShearConfig(preset=soil, state="dense", scale=scales[soil], seed=seed, **overrides)
+            spec = first[soil] if seed == 0 else make_shear_specimen(cfg, None if is_discs(soil) else lib)[0]
             drawn = _drawn_stats(spec)
             res_path = os.path.join(d, "results.json")
             if os.path.exists(res_path):
                 with open(res_path) as f:
-                    rows.append(_row(soil, seed, json.load(f), drawn))
+                    rows[soil, seed] = _row(soil, seed, json.load(f), drawn)
                 continue
             if soil not in to_run:
-                rows.append({"soil": soil, "seed": seed, "status": "not run", **SOIL_TABLE.get(soil, {}), **drawn})
+                rows[soil, seed] = {"soil": soil, "seed": seed, "status": "not run", **SOIL_TABLE.get(soil, {}),
+                                    **drawn}
                 continue
-            _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scale})")
-            os.makedirs(d, exist_ok=True)
+            pending.append((i, soil, seed, cfg, d, drawn))
+
+        def record(soil, seed, d, drawn, got):
             err_path = os.path.join(d, "error.json")
-            try:
-                if os.path.isdir(os.path.join(d, "checkpoints")):
-                    run_test(None, out=d, resume=True, progress=progress)
-                else:
-                    run_test(cfg, out=d, library=None if is_discs(soil) else lib, progress=progress,
-                             specimen=(spec, psd))
+            if "results" in got:
                 if os.path.exists(err_path):
                     os.unlink(err_path)
-                with open(res_path) as f:
-                    rows.append(_row(soil, seed, json.load(f), drawn))
-                r = rows[-1]
-                _say(progress, f"    done in {(r['wall_s'] or 0) / 60:.1f} min: N {r['N']}, n {r['n']:.3f}, "
-                               f"phi_mob {_deg(r.get('phi_mob'))} (split plane), phi_p {r['phi_p']:.1f} (T/P), "
-                               f"psi_p {r['psi_p']:.1f}")
-            except (dem.SimulationError, ValueError) as e:
-                write_json(err_path, {"error": f"{type(e).__name__}: {e}",
-                                       "traceback": traceback.format_exc()})
-                rows.append({"soil": soil, "seed": seed, "status": f"failed: {e}", **SOIL_TABLE.get(soil, {}),
-                             **drawn})
-                _say(progress, f"    failed: {e}")
-            summary = summarize(rows, plan)
-            write_summary(out, summary)
+                rows[soil, seed] = r = _row(soil, seed, got["results"], drawn)
+                _say(progress, f"    {soil} seed {seed} done in {(r['wall_s'] or 0) / 60:.1f} min: N {r['N']}, "
+                               f"n {r['n']:.3f}, phi_mob {_deg(r.get('phi_mob'))} (split plane), "
+                               f"phi_p {r['phi_p']:.1f} (T/P), psi_p {r['psi_p']:.1f}")
+            else:
+                write_json(err_path, got)
+                rows[soil, seed] = {"soil": soil, "seed": seed, "status": f"failed: {got['error']}",
+                                    **SOIL_TABLE.get(soil, {}), **drawn}
+                _say(progress, f"    {soil} seed {seed} failed: {got['error']}")
+            write_summary(out, summarize(_ordered(rows, jobs), plan))
+
+        lib_path = None if lib is None else os.path.abspath(lib.path)
+        if executor is None:
+            for i, soil, seed, cfg, d, drawn in pending:
+                _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scales[soil]:g})")
+                record(soil, seed, d, drawn, _run_one(cfg, d, None if is_discs(soil) else lib_path))
+        elif pending:
+            # every test a task, run where the executor sends it (a Dask cluster: each worker
+            # writes into the test's folder, so the folders must be on a shared file system)
+            _say(progress, f"{len(pending)} tests sent to the executor")
+            futs = {executor.submit(_run_one, cfg, os.path.abspath(d), None if is_discs(soil) else lib_path):
+                    (soil, seed, d, drawn) for _, soil, seed, cfg, d, drawn in pending}
+            for f in as_completed(futs):
+                soil, seed, d, drawn = futs[f]
+                try:
+                    got = f.result()
+                except Exception as e:          # the task itself was lost (a worker died)
+                    got = {"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
+                record(soil, seed, d, drawn, got)
+        rows = _ordered(rows, jobs)
         summary = summarize(rows, plan)
         summary["study_wall_s_this_run"] = time.time() - t0
         write_summary(out, summary)
@@ -152,6 +208,10 @@ def run_study(out: str, scale: float = 0.3, seeds: int = 3, soils=None, library=
         if own:
             lib.close()
     return summary
+
+
+def _ordered(rows: dict, jobs: list) -> list:
+    return [rows[j] for j in jobs if j in rows]
 
 
 def study_status(out: str) -> dict:
@@ -165,8 +225,12 @@ def study_status(out: str) -> dict:
     with open(plan_path) as f:
         plan = json.load(f)
     tests = []
-    for seed in range(int(plan["seeds"])):
+    seeds = plan["seeds"]
+    per = (lambda soil: int(seeds[soil])) if isinstance(seeds, dict) else (lambda soil: int(seeds))
+    for seed in range(max(per(s) for s in plan["soils"])):
         for soil in plan["soils"]:
+            if seed >= per(soil):
+                continue
             d = test_dir(out, soil, seed)
             row = {"soil": soil, "seed": seed}
             if os.path.exists(os.path.join(d, "results.json")):

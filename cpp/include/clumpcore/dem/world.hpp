@@ -40,6 +40,8 @@ struct Params {
   double dt = 0;                 // fixed step (s); 0: automatic
   double skin = 0;               // neighbour-list skin (m); 0: 0.15 · median pebble radius
   double local_damping = 0;      // Cundall's local damping coefficient, 0 ≤ a < 1
+  double drag = 0;               // viscous background drag (1/s): force -drag·m·v on every body, so
+                                 // the terminal speed under gravity g is |g| / drag (0: off)
   double max_overlap = 0.5;      // blow-up when an overlap exceeds this fraction of the smaller
                                  // body's equal-area radius (a disc: its radius)
   double guard = 0.8;            // stability guard: a body whose contacts (with their directions
