@@ -27,13 +27,15 @@ WALL_LAYER = 0.0058        # n(scale) - n(full box) ~ WALL_LAYER / scale, measur
 
 
 def case_key(c: dict) -> str:
-    return f"{c['soil']}_{c['state']}_v{c['speed']}_s{c['seed']}"
+    mu = "" if c.get("rain_friction") is None else f"_mu{c['rain_friction']}"
+    return f"{c['soil']}_{c['state']}_v{c['speed']}{mu}_s{c['seed']}"
 
 
 def one(c: dict, scale: float, library: str | None) -> dict:
     speed = None if c["speed"] == "free" else float(c["speed"])
+    over = {"rain_friction": float(c["rain_friction"])} if c.get("rain_friction") is not None else {}
     cfg = ShearConfig(preset=c["soil"], state=c["state"], scale=scale, seed=c["seed"], threads=1,
-                      deposit_speed=speed, prep_checkpoint_steps=0)
+                      deposit_speed=speed, prep_checkpoint_steps=0, **over)
     from clumpcore.library import ClumpLibrary
     lib = ClumpLibrary.open(library) if library else None
     t0 = time.perf_counter()
@@ -60,7 +62,8 @@ def report(path: str) -> dict:
     rows = [json.loads(x) for x in open(path)] if os.path.exists(path) else []
     table = {}
     for r in rows:
-        k = f"{r['soil']} {r['state']} {r['speed']}"
+        k = f"{r['soil']} {r['state']} {r['speed']}" + ("" if r.get("rain_friction") is None
+                                                          else f" rain friction {r['rain_friction']}")
         table.setdefault(k, []).append(r)
     out = {}
     for k, rs in table.items():
@@ -79,6 +82,8 @@ def main() -> int:
     ap.add_argument("--speeds", nargs="+", default=["free", "2", "0.5"],
                     help="'free' (free fall under rain_gravity) or terminal speeds in m/s")
     ap.add_argument("--seeds", type=int, default=1)
+    ap.add_argument("--rain-friction", type=float, default=None,
+                    help="friction while raining only (then the state's for the consolidation)")
     ap.add_argument("--scale", type=float, default=0.15)
     ap.add_argument("--library")
     ap.add_argument("--workers", type=int, default=2)
@@ -89,7 +94,8 @@ def main() -> int:
     path = os.path.join(a.out, "cases.jsonl")
     if not a.report:
         done = {case_key(json.loads(x)) for x in open(path)} if os.path.exists(path) else set()
-        cases = [{"soil": s.split(":")[0], "state": s.split(":")[1], "speed": v, "seed": k}
+        cases = [{"soil": s.split(":")[0], "state": s.split(":")[1], "speed": v, "seed": k,
+                  "rain_friction": a.rain_friction}
                  for k in range(a.seeds) for v in a.speeds for s in a.soils]
         todo = [c for c in cases if case_key(c) not in done]
         with ProcessPoolExecutor(a.workers) as ex:

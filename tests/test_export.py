@@ -101,7 +101,7 @@ def test_world_json_and_csv(tmp_path):
 def test_shear_test_writes_vtk_snapshots(tmp_path):
     from clumpcore.shear import ShearConfig, run_test
 
-    cfg = ShearConfig(preset="GB", scale=0.08, vtk_every=20000, shear_fraction=0.02)
+    cfg = ShearConfig(preset="GB", scale=0.08, vtk_every=20000, shear_fraction=0.02, box_grains=0.0)
     ds = run_test(cfg, out=str(tmp_path / "t"), progress=False)
     entries = export.read_pvd(tmp_path / "t" / "vtk" / "shear.pvd")
     assert len(entries) >= 3

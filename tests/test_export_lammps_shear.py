@@ -26,7 +26,7 @@ def placed(tmp_path_factory):
     """A placed (unrained) IB box at scale 0.07."""
     d = tmp_path_factory.mktemp("lshear")
     lib = ClumpLibrary.build(d / "lib.h5", synthetic=60, seed=4, chunk=30, progress=False)
-    cfg = ShearConfig(scale=0.07, shear_fraction=0.02, samples=60)
+    cfg = ShearConfig(scale=0.07, shear_fraction=0.02, samples=60, box_grains=0.0)
     spec, psd = make_shear_specimen(cfg, lib)
     lib.close()
     ds = DirectShear(spec, cfg, progress=False, psd=psd)

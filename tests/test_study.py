@@ -160,7 +160,7 @@ def test_trend_verdicts_against_known_slopes():
     assert s["sd"] == pytest.approx(np.std(vals, ddof=1)) and s["count"] == 3
 
 
-FAST = dict(samples=200, checkpoints=4)
+FAST = dict(samples=200, checkpoints=4, box_grains=0.0)    # small boxes: the mechanics, not the soil
 
 
 def _read(path):

@@ -9,7 +9,7 @@ from clumpcore import cli, study
 
 distributed = pytest.importorskip("distributed")
 
-FAST = dict(samples=120, checkpoints=3)
+FAST = dict(samples=120, checkpoints=3, box_grains=0.0)
 KEYS = ("soil", "seed", "status", "N", "n", "phi_p", "psi_p", "phi_mob", "phi_split_peak", "psi_max", "phi_cs")
 
 
@@ -42,7 +42,7 @@ def test_study_on_a_dask_cluster_equals_a_local_run(tmp_path, cluster):
 def test_cli_study_scheduler_resumes_tests_from_their_checkpoints(tmp_path, cluster, capsys):
     out = str(tmp_path / "s")
     args = ["study", "paper", "--out", out, "--soils", "GB", "--seeds", "2", "--scale", "0.1",
-            "--samples", "120", "--checkpoints", "3"]
+            "--samples", "120", "--checkpoints", "3", "--box-grains", "0"]
     assert cli.main(args) == 0
     with open(os.path.join(out, "summary.json")) as f:
         first = json.load(f)

@@ -71,6 +71,9 @@ class ShearConfig:
     # preparation
     rain_gravity: float = setting(100.0, "gravity boost while raining", unit="g", range="> 0")
     rain_damping: float = setting(0.0, "local damping while raining (it slows the fall)", range="[0, 1)")
+    rain_friction: float | None = setting(None, "friction of every contact while raining only (the consolidation "
+                                          "then takes friction_consolidate)", range=">= 0",
+                                          none="friction_consolidate")
     deposit_speed: float | None = setting(None, "gentle deposition: the bodies fall through a viscous background at "
                                           "this terminal speed, so every body of every soil lands with at most "
                                           "the same energy per unit mass, v^2/2, whatever the column's height",

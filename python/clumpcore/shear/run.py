@@ -1,6 +1,7 @@
 """A direct shear test from a preset soil: library → specimen → DirectShear, resumable."""
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -25,7 +26,7 @@ def make_shear_specimen(cfg: ShearConfig, lib=None):
                          disc_rs=cfg.disc_rs)
     if spec.N == 0:
         raise ValueError(f"the {L:.3g} x {H:.3g} mm box holds no particle of {cfg.preset} (raise scale)")
-    check_box(cfg, spec)
+    check_box(cfg, psd)
     return spec, psd
 
 
@@ -37,24 +38,26 @@ class BoxTooSmall(ValueError):
         self.scale_needed = scale_needed
 
 
-def largest_grain_mm(spec) -> float:
-    """The equal-area diameter of the specimen's largest grain (mm)."""
-    return float(2 * np.sqrt(np.max(spec.area) / np.pi)) if spec.N else 0.0
+def largest_grain_mm(psd, k: int = 200) -> float:
+    """The soil's largest grain (mm): the size of the top one of the ``k`` equal-volume fractions
+    its sieve curve is cut into (``psd.fractions``), whatever the box; a small box may hold none
+    of that fraction, a larger one does."""
+    return float(np.asarray(psd.size_at(np.array([1 - 0.5 / k])), float)[0])
 
 
-def check_box(cfg: ShearConfig, spec) -> None:
-    """Refuse a box lower than ``box_grains`` x the largest grain (BoxTooSmall naming the scale
-    that fits: the largest grain is the size of the coarsest fraction, which does not grow with
-    the box)."""
+def check_box(cfg: ShearConfig, psd) -> None:
+    """Refuse a box lower than ``box_grains`` x the soil's largest grain (BoxTooSmall, naming the
+    scale that fits)."""
     if not cfg.box_grains > 0:
         return
-    d = largest_grain_mm(spec)
+    d = largest_grain_mm(psd)
     H = cfg.box_mm[1] * cfg.scale
     if H < cfg.box_grains * d:
         need = cfg.box_grains * d / cfg.box_mm[1]
-        raise BoxTooSmall(f"{cfg.preset}: its largest grain ({d:.3g} mm) is more than 1/{cfg.box_grains:g} of the "
-                          f"box height ({H:.3g} mm at scale {cfg.scale:g}); shear it at scale >= {need:.3g} "
-                          f"(or lower box_grains, --box-grains, knowing that the box then sets the result)", need)
+        raise BoxTooSmall(f"{cfg.preset}: its largest grain ({d:.3g} mm, the top of its sieve curve) is more than "
+                          f"1/{cfg.box_grains:g} of the box height ({H:.3g} mm at scale {cfg.scale:g}); shear it at "
+                          f"scale >= {math.ceil(need * 1000) / 1000:g} (or lower --box-grains, knowing that the box "
+                          f"then sets the result)", need)
 
 
 def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: bool = False,

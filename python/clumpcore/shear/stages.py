@@ -72,7 +72,7 @@ class Stages:
         spec = self.spec
         w = dem.World(thickness=c.thickness_mm * 1e-3, safety=c.safety, wall_safety=c.wall_safety,
                       threads=c.threads, density=c.density, guard=c.guard)
-        mu = c.mu_consolidate
+        mu = c.mu_consolidate if c.rain_friction is None else c.rain_friction
         w.set_material("particle", modulus=c.modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
         w.set_material("wall", modulus=c.wall_modulus, kappa=c.kappa, friction=mu, beta_n=c.beta, beta_s=c.beta)
         # mass floor: bodies lighter than a disc of mass_floor_mm (or of mass_floor x d50) get that disc's mass
@@ -97,7 +97,9 @@ class Stages:
         w.set_domain((-plate - L, -L), (2 * L + plate, top + L))
         self.world = w
         self.info.update(N=int(spec.N), pebbles=int(w.n_pebbles), d50_mm=d50,
-                         mass_floor_bodies=int(scaled.sum()),
+                         mass_floor_bodies=int(scaled.sum()), mass_floor_mm=float(floor_mm),
+                         largest_grain_mm=float(2 * math.sqrt(float(area.max()) / math.pi)),
+                         box_height_grains=float(H * 1e3 / (2 * math.sqrt(float(area.max()) / math.pi))),
                          mass_floor_area_fraction=float(area[scaled].sum() / area.sum()),
                          mass_floor_max_factor=float((dens / c.density).max()),
                          column_top_mm=top_pebble * 1e3, dt_rain=float(w.dt),
@@ -188,6 +190,9 @@ class Stages:
             p = w.params
             p.local_damping, p.guard = c.prep_damping, c.guard
             w.params = p
+            if c.rain_friction is not None:
+                w.set_material("particle", friction=c.mu_consolidate)
+                w.set_material("wall", friction=c.mu_consolidate)
             w.record_every = c.check_steps
             self.info.update(wall_s_consolidate=time.perf_counter() - t0, cpu_s_consolidate=time.process_time() - c0,
                              taken_consolidate=0, consolidate_hold=0, cap_landed=False)
@@ -423,6 +428,8 @@ class Stages:
                    "mass_floor_area_fraction": self.info["mass_floor_area_fraction"],
                    "dropped_fines_fraction": self.info["dropped_fines_fraction"],
                    "leftover_fraction": self.info.get("leftover_fraction"),
+                   "largest_grain_mm": self.info.get("largest_grain_mm"),
+                   "box_height_grains": self.info.get("box_height_grains"),
                    "coordination_consolidated": self.info["coordination_consolidated"],
                    "guard": c.guard,
                    "cpu_s": {k: self.info.get(f"cpu_s_{k}") for k in ("prepare", "consolidate", "shear")},

@@ -71,14 +71,14 @@ def _run_one(cfg: ShearConfig | None, d: str, library_path: str | None) -> dict:
 def soil_scale(soil: str, scale: float, overrides: dict, lib) -> tuple:
     """(scale, specimen, psd) for ``soil``: the study's scale, or the smallest (to 0.01) at which
     the box is at least box_grains x its largest grain high (``BoxTooSmall``)."""
-    for _ in range(4):
+    for _ in range(2):
         cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=0, **overrides)
         try:
             spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
             return scale, spec, psd
         except BoxTooSmall as e:
-            scale = math.ceil(e.scale_needed * 1.01 * 100) / 100
-    raise ValueError(f"{soil}: no box scale fits its largest grain")
+            scale = math.ceil(e.scale_needed * 100) / 100
+    raise ValueError(f"{soil}: no box scale fits its largest grain")   # pragma: no cover (the need is exact)
 
 
 def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,

@@ -1,0 +1,104 @@
+"""A study design from measured costs and scatter: how many seeds each clump soil needs so that the
+standard error of the roundness effect (R 0.62 -> 0.15) and of the sphericity effect (S 0.72 ->
+0.32), from the joint R + S fit over the paper's clump soils, is at most a target, and what that
+costs on this machine.
+
+    .venv/bin/python bench/study_design.py bench/strength/s0.2_explib.jsonl --target 1.0 --hours 4
+
+Input: JSON lines of finished tests (``bench/bench_strength.py`` writes them; a study's
+``summary.json`` rows work too: ``--summary``), each with soil, seed, the measures and wall_s.
+The scatter of a measure is the pooled within-soil (seed-to-seed) standard deviation; the cost
+of a soil is its mean wall time (soils not measured take the mean of the measured clump soils,
+scaled by their body count where known). Prints JSON: per measure the seeds per soil that reach
+the target, the standard errors and the hours (tests one after another, as the study runs them
+on one machine).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from clumpcore.soils import PAPER_SOILS, SOIL_TABLE, is_discs
+
+MEASURES = ("phi_mob", "phi_split_peak", "phi_p", "psi_max", "phi_cs")
+R_RANGE, S_RANGE = (0.15, 0.62), (0.32, 0.72)
+
+
+def load(path: str, summary: bool) -> list:
+    if summary:
+        with open(path) as f:
+            return [r for r in json.load(f)["rows"] if r.get("status") == "done"]
+    with open(path) as f:
+        return [r for r in (json.loads(x) for x in f if x.strip()) if "soil" in r]
+
+
+def pooled_sd(rows: list, q: str) -> tuple:
+    """(pooled seed-to-seed sd, degrees of freedom) over the soils with two or more values."""
+    ss, dof = 0.0, 0
+    for soil in {r["soil"] for r in rows if not is_discs(r["soil"])}:
+        v = np.array([r[q] for r in rows if r["soil"] == soil and r.get(q) is not None], float)
+        if len(v) > 1:
+            ss += float(((v - v.mean()) ** 2).sum())
+            dof += len(v) - 1
+    return (math.sqrt(ss / dof), dof) if dof else (float("nan"), 0)
+
+
+def effect_se(soils: list, seeds: dict, sd: float) -> tuple:
+    """Standard errors of the R and S effects over the paper's ranges from the joint fit
+    phi = a R + b S + c over ``seeds[soil]`` tests of each soil, each with scatter ``sd``."""
+    X = np.array([[SOIL_TABLE[s]["Rm"], SOIL_TABLE[s]["Sm"], 1.0] for s in soils for _ in range(seeds[s])])
+    M = np.linalg.inv(X.T @ X)
+    return (sd * (R_RANGE[1] - R_RANGE[0]) * math.sqrt(M[0, 0]),
+            sd * (S_RANGE[1] - S_RANGE[0]) * math.sqrt(M[1, 1]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("tests", help="JSON lines of finished tests (or a study's summary.json with --summary)")
+    ap.add_argument("--summary", action="store_true")
+    ap.add_argument("--target", type=float, default=1.0, help="standard error to reach (deg)")
+    ap.add_argument("--hours", type=float, default=4.0, help="time budget of the whole study")
+    ap.add_argument("--max-seeds", type=int, default=12)
+    a = ap.parse_args()
+    rows = load(a.tests, a.summary)
+    clumps = [s for s in PAPER_SOILS if not is_discs(s) and s != "WGLB"]   # WGLB: the Cu pair, apart
+    cost = {}
+    measured = {s: [r["wall_s"] for r in rows if r["soil"] == s and r.get("wall_s")] for s in PAPER_SOILS}
+    mean_clump = float(np.mean([np.mean(v) for s, v in measured.items() if v and not is_discs(s)]))
+    for s in PAPER_SOILS:
+        cost[s] = float(np.mean(measured[s])) if measured[s] else mean_clump
+    out = {"input": a.tests, "tests": len(rows), "target_deg": a.target, "budget_h": a.hours,
+           "cost_s_per_test": {k: round(v, 1) for k, v in cost.items()},
+           "cost_measured": sorted(k for k, v in measured.items() if v), "measures": {}}
+    for q in MEASURES:
+        sd, dof = pooled_sd(rows, q)
+        if not math.isfinite(sd):
+            continue
+        # the fewest seeds, equal for every clump soil, that reach the target on both effects
+        plan = None
+        for n in range(2, a.max_seeds + 1):
+            seeds = {s: n for s in clumps}
+            se_r, se_s = effect_se(clumps, seeds, sd)
+            if max(se_r, se_s) <= a.target:
+                plan = (n, se_r, se_s)
+                break
+        entry = {"sd_deg": round(sd, 2), "sd_dof": dof}
+        if plan:
+            n, se_r, se_s = plan
+            hours = (n * sum(cost[s] for s in clumps) + cost["GB"] * n + cost["WGLB"]) / 3600
+            entry.update(seeds_per_clump_soil=n, se_R_effect=round(se_r, 2), se_S_effect=round(se_s, 2),
+                         hours=round(hours, 2), within_budget=bool(hours <= a.hours))
+        else:
+            entry.update(seeds_per_clump_soil=None, note=f"more than {a.max_seeds} seeds per soil")
+        out["measures"][q] = entry
+    json.dump(out, sys.stdout, indent=1)
+    print()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
