@@ -35,7 +35,7 @@ def one(c: dict, scale: float, library: str | None) -> dict:
     speed = None if c["speed"] == "free" else float(c["speed"])
     over = {"rain_friction": float(c["rain_friction"])} if c.get("rain_friction") is not None else {}
     cfg = ShearConfig(preset=c["soil"], state=c["state"], scale=scale, seed=c["seed"], threads=1,
-                      deposit_speed=speed, prep_checkpoint_steps=0, **over)
+                      deposit_speed=speed, prep_checkpoint_steps=0, box_grains=0.0, **over)
     from clumpcore.library import ClumpLibrary
     lib = ClumpLibrary.open(library) if library else None
     t0 = time.perf_counter()

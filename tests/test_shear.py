@@ -564,18 +564,22 @@ def test_peak_rule_ignores_a_late_spike():
 
 
 def test_a_box_lower_than_six_largest_grains_is_refused_naming_the_scale():
-    """GB's largest bead (the top of its sieve curve) needs a box at least 6 of it high: the 0.12
-    box (5.76 mm) is refused, naming the scale that fits, which does fit."""
+    """GB's largest bead needs a box at least 6 of it high: the 0.12 box (5.76 mm) is refused,
+    naming the smallest scale that fits, which fits (and 0.01 less does not)."""
     from clumpcore.shear import BoxTooSmall, largest_grain_mm
     with pytest.raises(BoxTooSmall, match=r"largest grain .* shear it at scale >=") as e:
         make_shear_specimen(ShearConfig(preset="GB", scale=0.12, seed=1))
     need = e.value.scale_needed
-    psd, _, _ = cc.specimen.preset("GB")
-    d = largest_grain_mm(psd)
-    assert need == pytest.approx(6 * d / 48.0, rel=1e-12)
-    assert 1.0 < d < 1.6
-    spec, _ = make_shear_specimen(ShearConfig(preset="GB", scale=need * 1.001, seed=1))
-    assert spec.d.max() <= d * (1 + 1e-9)            # no drawn bead is larger than the curve's top
+    cfg = ShearConfig(preset="GB", scale=need, seed=1)
+    spec, _ = make_shear_specimen(cfg)
+    d = largest_grain_mm(cfg)
+    assert spec.d.max() == pytest.approx(d, rel=1e-9)           # the rule's grain is the drawn one
+    assert 48.0 * need >= 6 * d
+    below = ShearConfig(preset="GB", scale=need - 0.01, seed=1, box_grains=0.0)
+    assert 48.0 * (need - 0.01) < 6 * largest_grain_mm(below)
+    # a wide grading's largest grain grows with the box: WGLB needs far more than scale 0.3
+    wglb = ShearConfig(preset="WGLB", scale=0.3)
+    assert largest_grain_mm(wglb) == pytest.approx(3.98, abs=0.01)
     # the command line: one line, exit 2, before any work
     from clumpcore import cli
     assert cli.main(["shear", "--preset", "GB", "--scale", "0.12", "--out", "/nonexistent/box"]) == 2

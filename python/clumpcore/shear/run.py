@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import math
 import os
-
-import numpy as np
+from dataclasses import replace
 
 from ..library.default import open_library_for
+from ..psd import fractions
 from ..soils import check_preset, preset
 from ..specimen import make_specimen
 from .protocol import DirectShear, ShearConfig, ShearResult, stop_on_signals
@@ -38,26 +38,45 @@ class BoxTooSmall(ValueError):
         self.scale_needed = scale_needed
 
 
-def largest_grain_mm(psd, k: int = 200) -> float:
-    """The soil's largest grain (mm): the size of the top one of the ``k`` equal-volume fractions
-    its sieve curve is cut into (``psd.fractions``), whatever the box; a small box may hold none
-    of that fraction, a larger one does."""
-    return float(np.asarray(psd.size_at(np.array([1 - 0.5 / k])), float)[0])
+def largest_grain_mm(cfg: ShearConfig, psd=None) -> float:
+    """The largest grain (mm) the box of ``cfg`` holds: the size of the coarsest of the sieve
+    curve's equal-volume fractions that has a particle in it (the fractions rule of
+    ``psd.fractions``; the same for every seed). A larger box holds coarser grains of a wide
+    grading: WGLB's largest is 3.98 mm at scale 0.3, 6.03 mm at 0.75."""
+    if psd is None:
+        psd = preset(cfg.preset)[0]
+    extra = preset(cfg.preset)[2]
+    d_cut = cfg.d_cut_mm if cfg.d_cut_mm is not None else extra.get("d_cut_mm")
+    L, H = (v * cfg.scale for v in cfg.box_mm)
+    fr = fractions(psd, L * H * cfg.thickness_mm, cfg.porosity, 200, cfg.thickness_mm, d_cut)
+    return float(fr.size_mm[fr.count > 0].max()) if fr.N else 0.0
+
+
+def smallest_scale(cfg: ShearConfig, psd=None, limit: float = 10.0) -> float | None:
+    """The smallest box scale (to 0.01, from cfg.scale up) whose box is at least box_grains x
+    its largest grain high; None when none up to ``limit`` is."""
+    s = cfg.scale
+    while s <= limit:
+        c = replace(cfg, scale=s)
+        if c.box_mm[1] * s >= cfg.box_grains * largest_grain_mm(c, psd):
+            return s
+        s = math.ceil(s * 100 + 1e-9) / 100 if s * 100 != int(s * 100) else s + 0.01
+    return None
 
 
 def check_box(cfg: ShearConfig, psd) -> None:
-    """Refuse a box lower than ``box_grains`` x the soil's largest grain (BoxTooSmall, naming the
-    scale that fits)."""
+    """Refuse a box lower than ``box_grains`` x its largest grain (BoxTooSmall, naming the
+    smallest scale that fits)."""
     if not cfg.box_grains > 0:
         return
-    d = largest_grain_mm(psd)
+    d = largest_grain_mm(cfg, psd)
     H = cfg.box_mm[1] * cfg.scale
     if H < cfg.box_grains * d:
-        need = cfg.box_grains * d / cfg.box_mm[1]
-        raise BoxTooSmall(f"{cfg.preset}: its largest grain ({d:.3g} mm, the top of its sieve curve) is more than "
-                          f"1/{cfg.box_grains:g} of the box height ({H:.3g} mm at scale {cfg.scale:g}); shear it at "
-                          f"scale >= {math.ceil(need * 1000) / 1000:g} (or lower --box-grains, knowing that the box "
-                          f"then sets the result)", need)
+        need = smallest_scale(cfg, psd)
+        where = f"shear it at scale >= {need:g}" if need else "no box up to scale 10 fits it"
+        raise BoxTooSmall(f"{cfg.preset}: its largest grain ({d:.3g} mm) is more than 1/{cfg.box_grains:g} of the "
+                          f"box height ({H:.3g} mm at scale {cfg.scale:g}); {where} (or lower --box-grains, "
+                          f"knowing that the box then sets the result)", need)
 
 
 def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: bool = False,

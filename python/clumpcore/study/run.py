@@ -8,12 +8,12 @@ current after every test, and at the end draws the paper's figures and writes ``
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import time
 import traceback
 from concurrent.futures import as_completed
+from dataclasses import replace
 
 import numpy as np
 
@@ -68,17 +68,20 @@ def _run_one(cfg: ShearConfig | None, d: str, library_path: str | None) -> dict:
         return {"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
 
 
-def soil_scale(soil: str, scale: float, overrides: dict, lib) -> tuple:
-    """(scale, specimen, psd) for ``soil``: the study's scale, or the smallest (to 0.01) at which
-    the box is at least box_grains x its largest grain high (``BoxTooSmall``)."""
-    for _ in range(2):
-        cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=0, **overrides)
-        try:
-            spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
-            return scale, spec, psd
-        except BoxTooSmall as e:
-            scale = math.ceil(e.scale_needed * 100) / 100
-    raise ValueError(f"{soil}: no box scale fits its largest grain")   # pragma: no cover (the need is exact)
+def soil_scale(soil: str, scale: float, overrides: dict, lib, grow: float = 2.0) -> tuple:
+    """(scale, specimen, psd) for ``soil``: the study's scale, or the smallest at which the box is
+    at least box_grains x its largest grain high, up to ``grow`` x the study's scale (a box
+    beyond that costs more than ``grow``^3 x a test; BoxTooSmall, recorded as the soil's failure)."""
+    cfg = ShearConfig(preset=soil, state="dense", scale=scale, seed=0, **overrides)
+    try:
+        spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
+        return scale, spec, psd
+    except BoxTooSmall as e:
+        if e.scale_needed is None or e.scale_needed > grow * scale:
+            raise
+        cfg = replace(cfg, scale=e.scale_needed)
+    spec, psd = make_shear_specimen(cfg, None if is_discs(soil) else lib)
+    return cfg.scale, spec, psd
 
 
 def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
@@ -137,10 +140,14 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
     t0 = time.time()
     try:
         # the box of each soil: the study's scale, or larger where its largest grain needs it
-        scales = {}
+        scales, refused = {}, {}
         for soil in soils:
-            scales[soil], first[soil], _ = soil_scale(soil, float(scale), overrides, lib)
-        write_json(plan_path, plan | {"version": __version__, "soil_scales": scales})
+            try:
+                scales[soil], first[soil], _ = soil_scale(soil, float(scale), overrides, lib)
+            except BoxTooSmall as e:     # its tests are recorded as refused, the study goes on
+                scales[soil], refused[soil] = None, str(e)
+                _say(progress, f"{soil}: not run: {e}")
+        write_json(plan_path, plan | {"version": __version__, "soil_scales": scales, "refused": refused})
         supply_rep = _supply(lib, soils) if lib is not None else {}
         write_json(os.path.join(out, "supply.json"), supply_rep)
         jobs = [(soil, seed) for seed in range(max(n_seeds(s) for s in soils)) for soil in soils
@@ -149,6 +156,10 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
         pending = []
         for i, (soil, seed) in enumerate(jobs):
             d = test_dir(out, soil, seed)
+            if soil in refused:
+                rows[soil, seed] = {"soil": soil, "seed": seed, "status": f"failed: {refused[soil]}",
+                                    **SOIL_TABLE.get(soil, {})}
+                continue
             cfg = ShearConfig(preset=soil, state="dense", scale=scales[soil], seed=seed, **overrides)
             spec = first[soil] if seed == 0 else make_shear_specimen(cfg, None if is_discs(soil) else lib)[0]
             drawn = _drawn_stats(spec)
