@@ -73,9 +73,15 @@ def main() -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--report", action="store_true", help="run nothing: the table of the tests done")
     ap.add_argument("--friction-side", type=float, default=None)
+    ap.add_argument("--mass-floor-mm", type=float, default=None)
+    ap.add_argument("--threads", type=int, default=0, help="threads per test (0: all cores)")
     ap.add_argument("--library", help="clump library (default: the cached default library)")
     a = ap.parse_args()
     over = {} if a.friction_side is None else {"friction_side": a.friction_side}
+    if a.mass_floor_mm is not None:
+        over["mass_floor_mm"] = a.mass_floor_mm
+    if a.threads:
+        over["threads"] = a.threads
     rows = []
     t0 = time.time()
     for seed in range(a.seeds):

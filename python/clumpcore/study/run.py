@@ -147,7 +147,8 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
             except BoxTooSmall as e:     # its tests are recorded as refused, the study goes on
                 scales[soil], refused[soil] = None, str(e)
                 _say(progress, f"{soil}: not run: {e}")
-        write_json(plan_path, plan | {"version": __version__, "soil_scales": scales, "refused": refused})
+        plan = plan | {"soil_scales": scales, "refused": refused}
+        write_json(plan_path, plan | {"version": __version__})
         supply_rep = _supply(lib, soils) if lib is not None else {}
         write_json(os.path.join(out, "supply.json"), supply_rep)
         jobs = [(soil, seed) for seed in range(max(n_seeds(s) for s in soils)) for soil in soils
