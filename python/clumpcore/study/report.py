@@ -186,7 +186,7 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
          f"The soil's strength is `{STRENGTH_MEASURE}`: the friction mobilised on the split plane (every wall contact "
          "attributed to the half its body is in), averaged over a fixed displacement window; `phi_p` is the paper's "
          "atan(T/P) at the peak (T the upper half's load, P the cap's: the side walls' vertical share is in it).", "",
-         *([f"Boxes per soil (each at least 6 of its largest grains high): "
+         *(["Boxes per soil (each at least 6 of its largest grains high): "
             + ", ".join(f"{k} {'refused' if v is None else v}" for k, v in plan["soil_scales"].items()) + ".", ""]
            if plan.get("soil_scales") else []),
          "| soil | Rm | Sm | Cu | tests | N | n | phi_mob deg | phi_p (T/P) deg | psi_max deg | psi_p deg | "
