@@ -609,3 +609,15 @@ def test_gentle_deposition_rains_to_rest_and_switches_the_drag_off():
     ds.prepare()
     assert "terminal speed 0.5 m/s" in ds.info["rain_end"] and ds.world.params.drag == 0.0
     assert 0 < ds.info["rain_peak_speed"] <= 0.5 * 1.5
+
+
+def test_a_sparse_pile_at_rest_ends_its_rain():
+    """A handful of discs (GB at scale 0.05) never reach the energy rule's peak; at rest after
+    twice the column's fall time, the rain ends (it ran 20 million steps to "no equilibrium"
+    before 0.11.0)."""
+    cfg = disc_cfg(scale=0.05, samples=20)
+    spec, psd = make_shear_specimen(cfg)
+    assert spec.N < 40
+    ds = DirectShear(spec, cfg, out=None, progress=False, psd=psd)
+    ds.prepare()
+    assert "twice the column's fall time" in ds.info["rain_end"] and ds.info["steps_prepare"] < 500_000

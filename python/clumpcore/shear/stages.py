@@ -122,6 +122,7 @@ class Stages:
 
         gentle = c.deposit_speed is not None
         t_start = self.info.setdefault("rain_t0", float(w.time))
+        t_fall = math.sqrt(2 * max(self.info.get("column_top_mm", 0.0) * 1e-3, H) / (GRAVITY * c.rain_gravity))
 
         def landed():
             self._adapt_rain_skin()
@@ -139,6 +140,15 @@ class Stages:
                 return False
             ke = w.kinetic_energy()
             self.info["rain_peak_ke"] = max(self.info["rain_peak_ke"], ke)
+            if float(w.time) - t_start > 2 * t_fall:
+                # every body has had twice the time to fall the whole column: a pile at rest is
+                # at rest, however little energy its fall had (a sparse pile of a few bodies
+                # never reaches the energy rule's peak)
+                v = w.velocities
+                if float(np.max(np.hypot(v[:, 0], v[:, 1]))) < 0.02 * v_impact:
+                    self.info["rain_end"] = ("at rest: no body faster than 2 % of the impact speed, twice the "
+                                             "column's fall time after the start")
+                    return True
             if not (self.info["rain_peak_ke"] > 10 * c.rain_energy * scale and ke < c.rain_energy * scale):
                 self.info["rain_low_checks"] = 0
                 return False
