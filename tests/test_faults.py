@@ -2,6 +2,7 @@
 work. Every case must end in a named error (or a clean skip with its reason), never a crash,
 a hang or a silently wrong answer; and nothing already written may be lost."""
 import errno
+import re
 import json
 import os
 import shutil
@@ -670,3 +671,24 @@ def test_ctrl_c_stops_a_long_step_call_between_steps():
     w.step(100)
     ref.step(100)
     assert ref.state_hash() == w.state_hash()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["shear", "--preset", "GB", "--friction-side=inf"], "--friction-side .* must be finite"),
+    (["shear", "--preset", "GB", "--inertial=1e10"], r"--inertial .* must be in \(0, 0.01\]"),
+    (["shear", "--preset", "GB", "--sigma-kpa=1e30"], "sigma_kpa .* more than 1 % of the contact modulus"),
+    (["shear", "--preset", "GB", "--threads=100000"], "threads must be at most"),
+    (["study", "paper", "--soils", "GB", "--threads=100000"], "threads must be at most"),
+    (["study", "paper", "--resume", "--report-only"], "no study here"),
+])
+def test_settings_are_refused_before_any_work(tmp_path, capsys, args, message):
+    """Every setting is checked, naming it and its range, before the first step: exit 2 and
+    nothing written (these ran 12-15 s, or exited 0 with a failed test, before 0.11.0)."""
+    from clumpcore import cli
+    out = tmp_path / "out"
+    rc = cli.main(args[:2] + ["--out", str(out)] + args[2:] if args[0] == "study" else
+                  args + ["--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and re.search(message, err), err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()

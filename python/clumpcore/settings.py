@@ -157,8 +157,9 @@ def check_value(name: str, spec: Spec, v):
         v = int(v)
     else:
         v = float(v)
-        if math.isnan(v) or (math.isinf(v) and (spec.range is None or v not in spec.range)):
-            _fail(name, spec, v, "finite" if spec.range is None else str(spec.range).replace("range ", ""))
+        if not math.isfinite(v):      # no setting means infinity: inf and nan are refused alike
+            _fail(name, spec, v, "finite" + ("" if spec.range is None else " and " + str(spec.range).replace(
+                "range ", "")))
     if spec.range is not None and v not in spec.range:
         r = spec.range
         _fail(name, spec, v, f"in {r}" if not (math.isinf(r.lo) or math.isinf(r.hi)) else str(r))

@@ -64,9 +64,11 @@ def cmd_study(a) -> int:
         print(json.dumps(study_status(a.out), default=float))
         return 0
     over = {k: v for k, v in given(a, ShearConfig).items() if k not in STUDY_OWN}
-    check_output_dir(a.out, "--out")
     if a.report_only and not a.resume:
         raise ValueError("--report-only works on an existing study: add --resume")
+    if a.resume and not os.path.exists(os.path.join(a.out, "plan.json")):
+        raise ValueError(f"{a.out}: no study here (no plan.json) to resume or report on")
+    check_output_dir(a.out, "--out")
     with dask_executor(a.scheduler, a.scheduler_timeout, "running the tests") as executor:
         s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
                       overrides=over, run_tests=not a.report_only, only=a.only, executor=executor)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
+from .. import _core
 from ..settings import check, setting
 
 __all__ = ["GRAVITY", "ShearConfig", "ShearResult", "shear_velocity"]
@@ -25,7 +26,8 @@ class ShearConfig:
     state: str = setting("dense", "dense: friction 0 while consolidating; loose: 0.3", choices=("dense", "loose"))
     scale: float = setting(0.3, "box scale (1: the paper's 100 x 48 mm box)", range="> 0")
     sigma_kpa: float = setting(100.0, "normal stress", unit="kPa", range="> 0")
-    inertial: float = setting(1e-3, "target inertial number of the shear (sets the velocity)", range="> 0")
+    inertial: float = setting(1e-3, "target inertial number of the shear (sets the velocity; quasi-static below "
+                              "1e-3)", range="(0, 0.01]")
     seed: int = setting(0, "seed of the specimen drawn (sizes, shapes, placement)", range=">= 0")
     box_mm: tuple = setting((100.0, 48.0), "full-scale box (length, height)", unit="mm", range="> 0", length=2,
                             metavar=("L", "H"))
@@ -113,6 +115,16 @@ class ShearConfig:
             if isinstance(getattr(self, name), list):
                 setattr(self, name, tuple(getattr(self, name)))
         check(self)
+        limit = _core.thread_limit()
+        if self.threads > limit:
+            raise ValueError(f"threads must be at most {limit} (8 per core, at least 64), got {self.threads}")
+        # the contacts' overlap under sigma is about sigma / E: past 1 % the linear springs and the
+        # time step they set no longer describe the grains (and 100 % is a blow-up)
+        for name, e in (("modulus", self.modulus), ("wall_modulus", self.wall_modulus)):
+            if self.sigma_kpa * 1e3 > 0.01 * e:
+                raise ValueError(f"sigma_kpa = {self.sigma_kpa:g} kPa is more than 1 % of the contact {name} "
+                                 f"({e:g} Pa): the grains would overlap by more than 1 %; raise {name} or lower "
+                                 f"sigma_kpa (at most {0.01 * e / 1e3:g} kPa)")
         if not self.mob_window[0] < self.mob_window[1]:
             raise ValueError(f"mob_window (displacement window of the mobilised friction) must run from a smaller "
                              f"to a larger displacement, got {self.mob_window}")
