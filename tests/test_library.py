@@ -117,6 +117,7 @@ def test_a_library_from_an_older_roundness_warns_once(tmp_path, small_lib):
         shutil.copy(small_lib.path, p)
         with h5py.File(p, "r+") as f:
             f.attrs["generator"] = gen
+            del f.attrs["attrs_sha256"]      # as written before 0.11.0: no attribute checksums
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
             ClumpLibrary.open(p).close()

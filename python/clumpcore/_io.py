@@ -81,3 +81,70 @@ def json_default(o):
     if isinstance(o, np.ndarray):
         return o.tolist()
     return str(o)
+
+
+# ---- attribute checksums ---------------------------------------------------------------------
+# HDF5 checksums a chunked dataset's data (fletcher32) but not attributes: a flipped byte in an
+# attribute (a specimen's thickness, a checkpoint's JSON, a library's parameters) loads without a
+# word. Every file we write carries ATTRS_SUM, a JSON table {"<object path>@<name>": sha256} of
+# every attribute of every object, checked on load.
+ATTRS_SUM = "attrs_sha256"
+
+
+def _attr_bytes(v) -> bytes:
+    if isinstance(v, str):
+        return b"s:" + v.encode("utf-8", "surrogatepass")
+    if isinstance(v, bytes):
+        return b"b:" + v
+    a = np.asarray(v)
+    if a.dtype.kind == "O":
+        return b"o:" + repr([x.decode() if isinstance(x, bytes) else x for x in a.ravel().tolist()]).encode()
+    return f"n:{a.dtype.str}:{a.shape}:".encode() + a.tobytes()
+
+
+def attr_digests(f) -> dict:
+    """{"<object path>@<attribute>": sha256 hex} over every attribute of ``f`` and of every group
+    and dataset in it, ``ATTRS_SUM`` itself left out."""
+    import hashlib
+    out = {}
+
+    def add(name, obj):
+        for k in obj.attrs:
+            if name == "/" and k == ATTRS_SUM:
+                continue
+            out[f"{name}@{k}"] = hashlib.sha256(_attr_bytes(obj.attrs[k])).hexdigest()
+
+    add("/", f)
+    f.visititems(lambda name, obj: add(name, obj))
+    return out
+
+
+def seal_attrs(f) -> None:
+    """Store the checksums of every attribute of the open, writable file ``f`` (call it last)."""
+    import json
+    f.attrs[ATTRS_SUM] = json.dumps(attr_digests(f), sort_keys=True)
+
+
+def check_attrs(f, path, what: str) -> None:
+    """Refuse (ValueError naming the file and the attribute) a file whose attributes do not match
+    their stored checksums. A file written before 0.11.0 has none and is read as before."""
+    import json
+    if ATTRS_SUM not in f.attrs:
+        return
+    try:
+        want = json.loads(f.attrs[ATTRS_SUM])
+        if not isinstance(want, dict):
+            raise ValueError
+    except (ValueError, TypeError):
+        raise ValueError(f"{path}: {what} attribute checksums ({ATTRS_SUM}) are damaged") from None
+    try:
+        have = attr_digests(f)
+    except (OSError, KeyError, ValueError, TypeError, UnicodeError) as e:
+        raise ValueError(f"{path}: {what} attributes are unreadable ({e})") from None
+    for k in sorted(set(want) | set(have)):
+        if want.get(k) != have.get(k):
+            where, name = k.split("@", 1)
+            field = name if where == "/" else f"{where} {name}"
+            why = ("missing" if k not in have else "not among the checksummed ones" if k not in want
+                   else "does not match its checksum")
+            raise ValueError(f"{path}: {what} attribute {field!r} {why} (a damaged file)")

@@ -15,6 +15,7 @@ exp(-pi·beta/sqrt(1-beta²)).
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass
 from typing import Sequence
@@ -25,7 +26,7 @@ from tqdm.auto import tqdm
 
 from . import _core
 from ._core import Material, SimulationError  # noqa: F401
-from ._io import atomic_h5, isatty, json_default
+from ._io import atomic_h5, check_attrs, isatty, json_default, seal_attrs
 from ._version import __version__
 from .vtk import VTKRecorder
 
@@ -261,6 +262,7 @@ def save_checkpoint(world: "World", path, attrs: dict | None = None, arrays: dic
         u = f.create_group("user")
         for k, v in (arrays or {}).items():
             u.create_dataset(k, data=np.asarray(v), fletcher32=True)
+        seal_attrs(f)
 
 
 def load_checkpoint(path) -> tuple["World", dict, dict]:
@@ -276,24 +278,59 @@ def load_checkpoint(path) -> tuple["World", dict, dict]:
         with f:
             if f.attrs.get("format") != CHECKPOINT_FORMAT:
                 raise ValueError(f"{path}: not a clumpcore checkpoint (format {f.attrs.get('format')!r})")
-            v = int(f.attrs.get("format_version", -1))
+            try:
+                v = int(f.attrs.get("format_version", -1))
+            except (TypeError, ValueError):
+                v = f.attrs.get("format_version")
             if v != CHECKPOINT_VERSION:
                 raise ValueError(f"{path}: checkpoint format version {v}, this clumpcore reads "
                                  f"version {CHECKPOINT_VERSION}")
+            check_attrs(f, path, "checkpoint")
             state = {k: f["world"][k][()] for k in f["world"]}
             arrays = {k: f["user"][k][()] for k in f["user"]} if "user" in f else {}
-            attrs = json.loads(f.attrs["user"])
+            try:
+                attrs = json.loads(f.attrs["user"])
+            except (TypeError, ValueError, RecursionError) as e:
+                raise ValueError(f"{path}: checkpoint attribute 'user' is not valid JSON ({e})") from None
+            if not isinstance(attrs, dict):
+                raise ValueError(f"{path}: checkpoint attribute 'user' is not a JSON table")
             density = float(f.attrs["density"])
     except ValueError:
         raise
     except (OSError, KeyError) as e:
         raise ValueError(f"{path}: checkpoint is damaged ({e})") from None
+    _check_state(path, state, density)
     w = World(density=density)
     try:
         w.set_state(state)
     except _core.InputError as e:
         raise ValueError(f"{path}: {e}") from None
+    crit = w.critical_step()
+    if float(w.dt) > crit * (1 + 1e-9):
+        raise ValueError(f"{path}: checkpoint time step {float(w.dt):.3g} s is above the critical step "
+                         f"{crit:.3g} s of its own bodies and contacts (a damaged or edited file)")
     return w, attrs, arrays
+
+
+def _check_state(path, state: dict, density: float) -> None:
+    """Values a world needs, named: finite numbers (the split height may be NaN: off), counters
+    and sizes >= 0, radii, masses and inertias > 0, a positive density."""
+    if not (math.isfinite(density) and density > 0):
+        raise ValueError(f"{path}: checkpoint density {density!r} must be finite and > 0")
+    for k, v in state.items():
+        a = np.asarray(v)
+        if a.dtype.kind == "f" and k != "split_y" and not np.isfinite(a).all():
+            i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
+            raise ValueError(f"{path}: checkpoint field {k!r} holds a non-finite value at {i} ({a.ravel()[i]!r})")
+        if a.dtype.kind in "iu" and k in ("step", "record_every", "record_acc_n", "rebuilds") and (a < 0).any():
+            raise ValueError(f"{path}: checkpoint field {k!r} must be >= 0, got {a.ravel().tolist()}")
+    for k in ("radius", "mass", "inertia", "size"):
+        a = np.asarray(state.get(k, []), float)
+        if a.size and not (a > 0).all():
+            raise ValueError(f"{path}: checkpoint field {k!r} must be > 0 everywhere")
+    dt = np.asarray(state.get("dt", [0.0]), float)
+    if dt.size and not (dt >= 0).all():
+        raise ValueError(f"{path}: checkpoint time step {dt.tolist()} must be >= 0")
 
 
 # ---- shared scenes (tests and benchmarks) --------------------------------------------------

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from . import _core
-from ._io import atomic_h5
+from ._io import atomic_h5, check_attrs, seal_attrs
 from .image import EDGE_MARGIN, read_grains
 from .psd import RosinRammler, TabulatedPSD, fractions
 from .sampling import ShapeDistribution, draw_locations
@@ -62,6 +62,7 @@ class Specimen:
             f.attrs["info"] = json.dumps(self.info, sort_keys=True, default=str)
             for name in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar"):
                 f.create_dataset(name, data=getattr(self, name), compression="gzip", fletcher32=True)
+            seal_attrs(f)
 
     @classmethod
     def load(cls, path) -> "Specimen":
@@ -72,11 +73,17 @@ class Specimen:
         with f:
             if f.attrs.get("format") != "clumpcore-specimen":
                 raise ValueError(f"{path}: not a clumpcore specimen file")
+            ver = f.attrs.get("format_version")
+            if not (isinstance(ver, (int, np.integer)) and int(ver) == 1):
+                raise ValueError(f"{path}: specimen format_version {ver!r}: this clumpcore reads version 1")
+            check_attrs(f, path, "specimen")
             try:
                 arrays = {n: f[n][()] for n in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar")}
                 t = float(f.attrs["thickness_mm"])
                 info = json.loads(f.attrs["info"])
-            except (KeyError, OSError, ValueError) as e:
+                if not isinstance(info, dict):
+                    raise ValueError("attribute 'info' is not a JSON table")
+            except (KeyError, OSError, ValueError, TypeError, RecursionError) as e:
                 raise ValueError(f"{path}: corrupt specimen file ({e})") from None
         _check_specimen_arrays(arrays, t, path)
         return cls(**arrays, thickness_mm=t, info=info)
@@ -101,8 +108,26 @@ def _check_specimen_arrays(a: dict, thickness: float, path) -> None:
     elif not ((a["d"] > 0).all() and (a["area"] > 0).all() and (a["polar"] > 0).all()
               and np.isfinite(a["d"]).all()):
         bad = "sizes, areas and polar moments must be finite and > 0"
-    elif not (thickness > 0 and math.isfinite(thickness)):
-        bad = f"thickness must be > 0 mm, got {thickness}"
+    elif not (0 < thickness <= 1e4 and math.isfinite(thickness)):
+        bad = f"thickness must be in (0, 10000] mm, got {thickness}"
+    elif n == 0:
+        bad = "it holds no particle"
+    elif not (np.isfinite(a["R"]).all() and np.isfinite(a["S"]).all() and (a["R"] >= 0).all() and (a["R"] <= 1).all()
+              and (a["S"] > 0).all() and (a["S"] <= 1).all()):
+        k = int(np.flatnonzero(~((a["R"] >= 0) & (a["R"] <= 1) & (a["S"] > 0) & (a["S"] <= 1)))[0])
+        bad = f"particle {k}: R = {a['R'][k]!r}, S = {a['S'][k]!r} (R must lie in [0, 1], S in (0, 1])"
+    elif not ((a["key_loc"][:, :2] >= 0).all() and (a["key_loc"][:, :2] <= 100).all() and (a["key_loc"][:, 2] >= 0).all()):
+        bad = "key_loc (RL, SL, id) must hold map levels 0..100 and ids >= 0"
+    else:
+        # each particle's circles must be of its size: the union's area and reach against d
+        off, c = a["offset"], a["circles"]
+        reach = np.maximum.reduceat(np.hypot(c[:, 0], c[:, 1]) + c[:, 2], off[:-1])
+        fill = a["area"] / (np.pi / 4 * a["d"] ** 2)
+        k = np.flatnonzero((reach < 0.25 * a["d"]) | (reach > 3.0 * a["d"]) | (fill < 0.2) | (fill > 1.5))
+        if len(k):
+            i = int(k[0])
+            bad = (f"particle {i}: d = {a['d'][i]:.4g} mm does not fit its circles (reach {reach[i]:.4g} mm, "
+                   f"area {a['area'][i]:.4g} mm^2); {len(k)} particles so")
     if bad:
         raise ValueError(f"{path}: corrupt specimen file: {bad}")
 

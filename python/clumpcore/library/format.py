@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import h5py
 import numpy as np
 
-from .._io import atomic_h5, atomic_output
+from .._io import atomic_h5, atomic_output, seal_attrs
 from .._version import __version__
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "QUANTUM", "PER_CLUMP", "OWN_SHAPE", "key_of", "LibraryClump",
@@ -219,3 +219,4 @@ def assemble(path, part_paths, pre_rej, gen):
         f.create_dataset("map/start", data=start, chunks=(101, 101), fletcher32=True)
         f.create_dataset("rejected", data=np.array([json.dumps(list(map(str, r))) for r in rej], dtype=object),
                          dtype=h5py.string_dtype())
+        seal_attrs(f)

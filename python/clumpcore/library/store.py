@@ -8,6 +8,7 @@ import os
 import h5py
 import numpy as np
 
+from .._io import check_attrs
 from ..clump import DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL
 from ..image import EDGE_MARGIN
 from .build import BuildLock, build_library, extend_library
@@ -165,6 +166,7 @@ class ClumpLibrary:
             if ver != FORMAT_VERSION:
                 raise ValueError(f"{path}: library format_version {ver} is not supported "
                                  f"(this clumpcore reads version {FORMAT_VERSION})")
+            check_attrs(f, path, "library")
             have = set(f.keys()) | {f"map/{k}" for k in (f["map"].keys() if "map" in f else ())}
             for name in PER_CLUMP + ("circle_offset", "xy", "r", "is_corner", "map/count", "map/start", "source", "sources"):
                 if name not in have:
@@ -223,6 +225,11 @@ class ClumpLibrary:
                 raise ValueError(f"{name} must be {n} floats, got {f[name].dtype} {f[name].shape}")
         if f["bbox"].shape != (n, 4):
             raise ValueError(f"bbox has shape {f['bbox'].shape}, expected ({n}, 4)")
+        # every dataset read once, so a chunk failing its checksum is refused here, not at get()
+        # (the per-clump columns are kept; circles and the rest are read and dropped)
+        for name in f:
+            if isinstance(f[name], h5py.Dataset) and name not in self._cache:
+                f[name][()]
         loc = np.repeat(np.arange(101 * 101), flat)
         RL, SL, ids = self.column("RL"), self.column("SL"), self.column("id")
         bad = np.nonzero((RL != loc // 101) | (SL != loc % 101))[0]
@@ -251,6 +258,27 @@ class ClumpLibrary:
             src = self.column("source")
             if src.min() < 0 or src.max() >= len(self._sources):
                 raise ValueError("source index outside the table of sources")
+        # the values themselves: R and S are what their levels say (a swapped or damaged column is
+        # caught), sizes and areas positive, the build parameters a JSON table
+        R, S = self.column("R"), self.column("S")
+        for name, v, lv in (("R", R, RL), ("S", S, SL)):
+            bad = np.flatnonzero(~np.isfinite(v) | (v < 0) | (v > 1) | (np.rint(100 * v) != lv))
+            if len(bad):
+                k = int(bad[0])
+                raise ValueError(f"record {k}: {name} = {v[k]!r} does not belong at level {lv[k]} "
+                                 f"({len(bad)} records so; {name} must lie in [0, 1] with level round(100 {name}))")
+        for name in ("d_px", "area", "clump_area", "inertia"):
+            v = self.column(name)
+            bad = np.flatnonzero(~np.isfinite(v) | (v <= 0))
+            if len(bad):
+                raise ValueError(f"record {int(bad[0])}: {name} = {v[bad[0]]!r} must be finite and > 0 "
+                                 f"({len(bad)} records so)")
+        try:
+            par = json.loads(f.attrs.get("parameters", "{}"))
+        except (TypeError, ValueError, RecursionError):
+            par = None
+        if not isinstance(par, dict):
+            raise ValueError("the build parameters (attribute 'parameters') are not a JSON table")
 
     def close(self):
         self._f.close()
@@ -292,6 +320,12 @@ class ClumpLibrary:
         return a + i - 1
 
     def record(self, k: int) -> LibraryClump:
+        try:
+            return self._record(k)
+        except (OSError, KeyError) as e:     # a chunk failing its checksum, read after open
+            raise ValueError(f"{self.path}: corrupt library: record {k} cannot be read ({e})") from None
+
+    def _record(self, k: int) -> LibraryClump:
         f = self._f
         a, b = (int(v) for v in f["circle_offset"][k:k + 2])
         xy = f["xy"][a:b] * QUANTUM
