@@ -4,6 +4,7 @@ file. Each flipped copy must be refused (a ValueError or OSError naming the file
 contents identical to the original's: nothing loads changed without a word."""
 import json
 import os
+import warnings
 
 import h5py
 import numpy as np
@@ -23,7 +24,9 @@ def files(tmp_path_factory):
     ClumpLibrary.build(lib_path, synthetic=40, seed=3, shape_check="off", progress=False).close()
     lib = ClumpLibrary.open(lib_path)
     shape = ShapeDistribution(mean=(0.5, 0.7), cov=((0.01, 0.0), (0.0, 0.01)))
-    spec = make_specimen(lib, RosinRammler(D=1.0, lam=4.0), shape, vessel_mm=(6.0, 4.0), seed=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")       # a 40-grain library is sparse: said, and beside the point
+        spec = make_specimen(lib, RosinRammler(D=1.0, lam=4.0), shape, vessel_mm=(6.0, 4.0), seed=2)
     lib.close()
     spec_path = str(d / "spec.h5")
     spec.save(spec_path)
@@ -56,10 +59,15 @@ def content(kind: str, path: str):
             {k: np.asarray(v).tobytes() for k, v in arrays.items()}, w.density)
 
 
+def read_bytes(path: str) -> bytes:
+    with open(path, "rb") as f:
+        return f.read()
+
+
 def targets(path: str) -> dict:
     """{byte offset: what is there} for every attribute value and name, every dataset chunk
     (or contiguous block), and a stride over the file."""
-    data = open(path, "rb").read()
+    data = read_bytes(path)
     out = {}
 
     def attr_spots(name, obj):
@@ -98,7 +106,7 @@ def targets(path: str) -> dict:
 def test_every_flip_is_refused_or_harmless(files, tmp_path, kind):
     path = files[kind]
     ref = content(kind, path)
-    data = bytearray(open(path, "rb").read())
+    data = bytearray(read_bytes(path))
     spots = targets(path)
     assert sum(w.endswith("value") for w in spots.values()) >= 4     # the attributes were found
     refused = harmless = 0

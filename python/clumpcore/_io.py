@@ -3,7 +3,9 @@ terminal detection."""
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
+import json
 import os
 import sys
 import tempfile
@@ -102,10 +104,19 @@ def _attr_bytes(v) -> bytes:
     return f"n:{a.dtype.str}:{a.shape}:".encode() + a.tobytes()
 
 
-def attr_digests(f) -> dict:
+def _data_bytes(ds) -> bytes:
+    a = ds[()]
+    a = np.asarray(a)
+    if a.dtype.kind == "O":
+        return repr([x.decode() if isinstance(x, bytes) else x for x in a.ravel().tolist()]).encode()
+    return f"{a.dtype.str}:{a.shape}:".encode() + a.tobytes()
+
+
+def attr_digests(f, data: bool = True) -> dict:
     """{"<object path>@<attribute>": sha256 hex} over every attribute of ``f`` and of every group
-    and dataset in it, ``ATTRS_SUM`` itself left out."""
-    import hashlib
+    and dataset in it, ``ATTRS_SUM`` itself left out; "<path>@@objects" over the names, kinds,
+    shapes and types of every object; with ``data``, "<dataset>@@data" over each dataset's values
+    (HDF5's chunk checksums do not see a chunk whose index was damaged: it reads as fill values)."""
     out = {}
 
     def add(name, obj):
@@ -115,21 +126,38 @@ def attr_digests(f) -> dict:
             out[f"{name}@{k}"] = hashlib.sha256(_attr_bytes(obj.attrs[k])).hexdigest()
 
     add("/", f)
-    f.visititems(lambda name, obj: add(name, obj))
+    tree = []
+
+    def visit(name, obj):
+        add(name, obj)
+        kind = "g" if isinstance(obj, h5py.Group) else "d" if isinstance(obj, h5py.Dataset) else "t"
+        tree.append(f"{kind}:{name}:{getattr(obj, 'shape', '')}:{getattr(obj, 'dtype', '')}")
+        if data and kind == "d":
+            out[f"{name}@@data"] = hashlib.sha256(_data_bytes(obj)).hexdigest()
+
+    f.visititems(visit)
+    # the objects themselves: a renamed, lost or retyped group or dataset is a change too
+    out["/@@objects"] = hashlib.sha256("\n".join(sorted(tree)).encode()).hexdigest()
     return out
 
 
 def seal_attrs(f) -> None:
     """Store the checksums of every attribute of the open, writable file ``f`` (call it last)."""
-    import json
     f.attrs[ATTRS_SUM] = json.dumps(attr_digests(f), sort_keys=True)
 
 
-def check_attrs(f, path, what: str) -> None:
-    """Refuse (ValueError naming the file and the attribute) a file whose attributes do not match
-    their stored checksums. A file written before 0.11.0 has none and is read as before."""
-    import json
+def check_attrs(f, path, what: str, data: bool = True) -> None:
+    """Refuse (ValueError naming the file and the attribute or dataset) a file whose attributes,
+    objects or (with ``data``) dataset values do not match their stored checksums. A file written
+    before 0.11.0 has none and is read as before; one whose generator is 0.11.0 or later must."""
     if ATTRS_SUM not in f.attrs:
+        gen = str(f.attrs.get("generator", ""))
+        try:
+            ver = tuple(int(x) for x in gen.split()[-1].split(".")[:2])
+        except (ValueError, IndexError):
+            ver = (0, 0)
+        if gen.startswith("clumpcore") and ver >= (0, 11):
+            raise ValueError(f"{path}: {what} written by {gen} has lost its checksums ({ATTRS_SUM}): a damaged file")
         return
     try:
         want = json.loads(f.attrs[ATTRS_SUM])
@@ -138,13 +166,16 @@ def check_attrs(f, path, what: str) -> None:
     except (ValueError, TypeError):
         raise ValueError(f"{path}: {what} attribute checksums ({ATTRS_SUM}) are damaged") from None
     try:
-        have = attr_digests(f)
-    except (OSError, KeyError, ValueError, TypeError, UnicodeError) as e:
+        have = attr_digests(f, data)
+    except (OSError, KeyError, ValueError, TypeError, UnicodeError, RuntimeError, AttributeError) as e:
         raise ValueError(f"{path}: {what} attributes are unreadable ({e})") from None
+    if not data:
+        want = {k: v for k, v in want.items() if not k.endswith("@@data")}
     for k in sorted(set(want) | set(have)):
         if want.get(k) != have.get(k):
             where, name = k.split("@", 1)
-            field = name if where == "/" else f"{where} {name}"
+            field = ("its groups and datasets" if name == "@objects" else f"dataset {where}" if name == "@data"
+                     else name if where == "/" else f"{where} {name}")
             why = ("missing" if k not in have else "not among the checksummed ones" if k not in want
                    else "does not match its checksum")
             raise ValueError(f"{path}: {what} attribute {field!r} {why} (a damaged file)")

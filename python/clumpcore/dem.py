@@ -295,9 +295,11 @@ def load_checkpoint(path) -> tuple["World", dict, dict]:
             if not isinstance(attrs, dict):
                 raise ValueError(f"{path}: checkpoint attribute 'user' is not a JSON table")
             density = float(f.attrs["density"])
-    except ValueError:
-        raise
-    except (OSError, KeyError) as e:
+    except ValueError as e:
+        if str(e).startswith(path):
+            raise
+        raise ValueError(f"{path}: checkpoint is damaged ({e})") from None     # h5py's own
+    except (OSError, KeyError, RuntimeError, TypeError, AttributeError) as e:
         raise ValueError(f"{path}: checkpoint is damaged ({e})") from None
     _check_state(path, state, density)
     w = World(density=density)

@@ -70,6 +70,17 @@ class Specimen:
             f = h5py.File(os.fspath(path), "r")
         except OSError as e:
             raise ValueError(f"{path}: not a readable specimen file ({e})") from None
+        try:
+            return cls._load(f, path)
+        except ValueError as e:
+            if str(e).startswith(str(path)):
+                raise
+            raise ValueError(f"{path}: corrupt specimen file ({e})") from None     # h5py's own
+        except (OSError, KeyError, RuntimeError, TypeError, AttributeError) as e:
+            raise ValueError(f"{path}: corrupt specimen file ({e})") from None
+
+    @classmethod
+    def _load(cls, f, path) -> "Specimen":
         with f:
             if f.attrs.get("format") != "clumpcore-specimen":
                 raise ValueError(f"{path}: not a clumpcore specimen file")
@@ -83,7 +94,7 @@ class Specimen:
                 info = json.loads(f.attrs["info"])
                 if not isinstance(info, dict):
                     raise ValueError("attribute 'info' is not a JSON table")
-            except (KeyError, OSError, ValueError, TypeError, RecursionError) as e:
+            except (KeyError, OSError, ValueError, TypeError, RecursionError, RuntimeError, AttributeError) as e:
                 raise ValueError(f"{path}: corrupt specimen file ({e})") from None
         _check_specimen_arrays(arrays, t, path)
         return cls(**arrays, thickness_mm=t, info=info)

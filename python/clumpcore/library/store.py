@@ -166,16 +166,18 @@ class ClumpLibrary:
             if ver != FORMAT_VERSION:
                 raise ValueError(f"{path}: library format_version {ver} is not supported "
                                  f"(this clumpcore reads version {FORMAT_VERSION})")
-            check_attrs(f, path, "library")
+            check_attrs(f, path, "library", data=verify)
             have = set(f.keys()) | {f"map/{k}" for k in (f["map"].keys() if "map" in f else ())}
             for name in PER_CLUMP + ("circle_offset", "xy", "r", "is_corner", "map/count", "map/start", "source", "sources"):
                 if name not in have:
                     raise ValueError(f"{path}: library is missing dataset {name!r} (corrupt file)")
             lib = cls(path, f)
-        except ValueError:
+        except ValueError as e:
             f.close()
-            raise
-        except (OSError, KeyError) as e:
+            if str(e).startswith(path):
+                raise
+            raise ValueError(f"{path}: corrupt library ({e})") from None     # h5py's own
+        except (OSError, KeyError, RuntimeError, AttributeError, TypeError) as e:
             f.close()
             raise ValueError(f"{path}: corrupt library (a dataset fails to read or fails its checksum: {e})") from None
         try:
@@ -183,7 +185,7 @@ class ClumpLibrary:
         except ValueError as e:
             f.close()
             raise ValueError(f"{path}: corrupt library: {e}") from None
-        except (OSError, KeyError) as e:      # a Fletcher-32 checksum mismatch lands here
+        except (OSError, KeyError, RuntimeError, AttributeError, TypeError) as e:      # a Fletcher-32 checksum mismatch lands here
             f.close()
             raise ValueError(f"{path}: corrupt library (a dataset fails to read: {e})") from None
         warn_if_older_roundness(path, f.attrs.get("generator"))
@@ -322,7 +324,7 @@ class ClumpLibrary:
     def record(self, k: int) -> LibraryClump:
         try:
             return self._record(k)
-        except (OSError, KeyError) as e:     # a chunk failing its checksum, read after open
+        except (OSError, KeyError, RuntimeError, AttributeError, TypeError) as e:     # a chunk failing its checksum, read after open
             raise ValueError(f"{self.path}: corrupt library: record {k} cannot be read ({e})") from None
 
     def _record(self, k: int) -> LibraryClump:
