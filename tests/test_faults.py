@@ -692,3 +692,44 @@ def test_settings_are_refused_before_any_work(tmp_path, capsys, args, message):
     assert rc == 2 and re.search(message, err), err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def _scene_checkpoint(path):
+    from clumpcore import dem
+    sc = dem.rain_scene(10, seed=1)
+    sc.world.step(10)
+    dem.save_checkpoint(sc.world, path)
+    return path
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--keys", "50_50_1"], "--keys does not apply to a checkpoint"),
+    (["--dim", "3"], "--dim does not apply to a checkpoint"),
+    (["--steps", str(10**26)], "--steps must be at most"),
+    (["--density", "0"], "--density .* must be > 0"),
+    (["--density", "nan"], "--density .* must be finite"),
+    (["--thickness-mm", "-1"], "--thickness-mm .* must be > 0"),
+])
+def test_exports_refuse_options_that_do_not_apply_or_make_no_sense(tmp_path, capsys, extra, message):
+    from clumpcore import cli
+    src = _scene_checkpoint(str(tmp_path / "scene.h5"))
+    out = tmp_path / "out"
+    rc = cli.main(["export", "lammps", src, "--out", str(out)] + extra)
+    err = capsys.readouterr().err
+    assert rc == 2 and re.search(message, err), err
+    assert not out.exists()
+
+
+def test_a_nan_checkpoint_is_refused_on_load_naming_the_field(tmp_path):
+    """A checkpoint whose positions hold NaN (written by hand: our writer never does) is refused
+    on load, before an export could write 'nan nan xlo xhi'."""
+    from clumpcore import dem
+    src = _scene_checkpoint(str(tmp_path / "scene.h5"))
+    with h5py.File(src, "r+") as f:
+        pos = f["world/pos"][()]
+        pos[3] = np.nan
+        del f["world/pos"]
+        f["world"].create_dataset("pos", data=pos)
+        del f.attrs["attrs_sha256"]; f.attrs["generator"] = "clumpcore 0.10.0"    # as an older file
+    with pytest.raises(ValueError, match="field 'pos' holds a non-finite value at 3"):
+        dem.load_checkpoint(src)

@@ -1,6 +1,7 @@
 """``clumpcore export``: checkpoints, specimens and library records for other programs."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
@@ -12,9 +13,11 @@ from .._core import union_properties
 from ..dem import load_checkpoint
 from ..export.lammps_shear import to_lammps_shear
 from ..library import ClumpLibrary
+from ..settings import given
 from ..shear import DirectShear
 from ..specimen import Specimen
 from .common import check_output_dir
+from .options import Export
 
 
 def _export_source(path: str):
@@ -77,10 +80,40 @@ def _scene_templates(world) -> tuple[list, tuple]:
     return temps, (float(hi[0] - lo[0]), float(hi[1] - lo[1]))
 
 
+# the options each source and format uses; any other one typed is refused, not ignored
+_RUNS = ("lammps", "yade", "pfc", "liggghts")
+
+
+def _options_used(kind: str, fmt: str) -> set:
+    used = {"format", "source", "out"}
+    if kind in ("scene", "shear"):
+        # a shear test to LAMMPS runs its own remaining stages: no step count to give
+        used |= {"steps"} if fmt in _RUNS and not (kind == "shear" and fmt == "lammps") else set()
+    else:
+        used |= {"density"} if fmt != "csv" else set()
+        if kind == "library":
+            used |= {"keys", "window", "max_clumps", "d_mm", "thickness_mm"}
+        if fmt == "liggghts":
+            used |= {"box", "steps"}
+    if fmt == "pfc":
+        used |= {"dim"}
+    return used
+
+
 def cmd_export(a) -> int:
     """A checkpoint (a scene), a specimen or library records in another DEM code's format."""
     check_output_dir(a.out, "--out")
     kind, src = _export_source(a.source)
+    defaults = {f.name: f.default for f in dataclasses.fields(Export)}
+    typed = {n for n, v in given(a, Export).items() if v != defaults.get(n)}     # the default is no request
+    unused = sorted(typed - _options_used(kind, a.format))
+    if unused:
+        what = {"scene": "a checkpoint (a scene)", "shear": "a direct shear checkpoint", "specimen": "a specimen",
+                "library": "a clump library"}[kind]
+        raise ValueError(f"{', '.join('--' + n.replace('_', '-') for n in unused)} does not apply to {what} exported "
+                         f"as {a.format}: leave it out")
+    if (a.steps or 0) > 10**10:
+        raise ValueError(f"--steps must be at most 1e10, got {a.steps}")
     os.makedirs(a.out, exist_ok=True)
     f, out = a.format, a.out
     info = {"format": f, "source": a.source, "kind": kind, "out": out}
