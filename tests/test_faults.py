@@ -733,3 +733,39 @@ def test_a_nan_checkpoint_is_refused_on_load_naming_the_field(tmp_path):
         del f.attrs["attrs_sha256"]; f.attrs["generator"] = "clumpcore 0.10.0"    # as an older file
     with pytest.raises(ValueError, match="field 'pos' holds a non-finite value at 3"):
         dem.load_checkpoint(src)
+
+
+def test_a_library_of_a_trillion_grains_is_refused_before_work(tmp_path, capsys):
+    from clumpcore import cli
+    out = tmp_path / "lh.h5"
+    assert cli.main(["library", "build", str(out), "--synthetic", "1000000000000"]) == 2
+    assert "--synthetic" in capsys.readouterr().err and not out.exists()
+    with pytest.raises(ValueError, match="synthetic must be a whole number in"):
+        ClumpLibrary.build(out, synthetic=10**12)
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_sigterm_during_the_first_use_library_build_stops_it_at_once(tmp_path):
+    """`clumpcore shear` on a machine without the default library builds it first (minutes);
+    SIGTERM then stops the build at once (it resumes from its finished chunks), not after it
+    (before 0.11.0 the stop waited about 6 minutes for the build to end)."""
+    import signal
+    import time
+    env = dict(os.environ, CLUMPCORE_CACHE=str(tmp_path / "cache"))
+    p = subprocess.Popen([sys.executable, "-m", "clumpcore.cli", "shear", "--preset", "IB", "--out", str(tmp_path / "t")],
+                         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 60 and not (tmp_path / "cache").exists():
+            time.sleep(0.2)
+        time.sleep(3.0)                           # the build is under way
+        assert p.poll() is None
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=20)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode != 0
+    assert not (tmp_path / "t" / "results.json").exists()

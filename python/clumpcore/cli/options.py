@@ -96,10 +96,11 @@ class LibraryBuild:
     path: str = setting(None, "the library file to write (HDF5)", type=str, positional=True)
     sources: list = setting(None, "real grain files or folders", type=str, positional=True, nargs="*",
                             none="synthetic grains only")
-    synthetic: int = setting(0, "random synthetic grains", range=">= 0")
-    targeted: int = setting(0, "more synthetic grains aimed at empty map cells", range=">= 0")
+    synthetic: int = setting(0, "random synthetic grains (at most 10 million: 100 times the default library, "
+                             "about a day of 2-core time)", range="[0, 10000000]")
+    targeted: int = setting(0, "more synthetic grains aimed at empty map cells", range="[0, 10000000]")
     seed: int = setting(0, "seed of the synthetic grains", range=">= 0")
-    chunk: int = setting(64, "grains per work chunk (a resumable part)", range=">= 1")
+    chunk: int = setting(64, "grains per work chunk (a resumable part)", range="[1, 100000]")
     min_area: float = setting(2000.0, "real grains under this many pixels are left out", unit="px", range=">= 0")
     min_d_px: float | None = setting(None, "real grains smaller across (equal-area diameter) are left out, their "
                                      "roundness unreliable (0 keeps them)", unit="px", range=">= 0",

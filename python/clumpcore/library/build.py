@@ -246,6 +246,9 @@ def items_from(sources, synthetic, seed, min_area, diameter_px, target=None, kin
 
 
 
+MAX_SYNTHETIC = 10_000_000
+
+
 def build_library(path, sources=(), synthetic: int = 0, seed: int = 0, ar: float = DEFAULT_AR,
                   executor=None, chunk: int = 64, progress=None, min_area: float = 2000,
                   diameter_px: int = 112, roundness=None, targeted: int = 0, kind: str = "auto",
@@ -254,8 +257,9 @@ def build_library(path, sources=(), synthetic: int = 0, seed: int = 0, ar: float
     """Build the library at ``path`` (see ``ClumpLibrary.build``); False when stopped on purpose
     after ``stop_after`` chunks (tests), True when the file is written."""
     for name, v in (("synthetic", synthetic), ("targeted", targeted)):
-        if not (isinstance(v, (int, np.integer)) and v >= 0):
-            raise ValueError(f"{name} must be a whole number >= 0, got {v!r}")
+        if not (isinstance(v, (int, np.integer)) and 0 <= v <= MAX_SYNTHETIC):
+            raise ValueError(f"{name} must be a whole number in [0, {MAX_SYNTHETIC:,}] (100 times the default "
+                             f"library, about a day of 2-core time), got {v!r}")
     if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ValueError(f"chunk must be a whole number >= 1, got {chunk!r}")
 

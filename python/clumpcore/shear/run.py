@@ -88,17 +88,15 @@ def run_test(cfg: ShearConfig, out: str | None = None, library=None, resume: boo
     with ``resume``: continue on that many threads (the results do not depend on it). ``specimen``:
     the (specimen, psd) that ``make_shear_specimen(cfg, library)`` gives, when the caller has it
     already (it is not drawn again)."""
-    with stop_on_signals():
-        return _run_test(cfg, out, library, resume, progress, stages, threads, specimen)
-
-
-def _run_test(cfg, out, library, resume, progress, stages, threads=None, specimen=None) -> DirectShear:
     if resume:
         if out is None:
             raise ValueError("resume needs the output folder of the run")
-        ds = DirectShear.resume(out, progress, threads)
-        ds.run()
-        return ds
+        with stop_on_signals():
+            ds = DirectShear.resume(out, progress, threads)
+            ds.run()
+            return ds
+    # the library and the specimen first, outside the signal handling: a library build on first
+    # use stops at once on SIGTERM or Ctrl-C (it resumes from its finished chunks), not after it
     check_preset(cfg.preset)
     lib, own = open_library_for([cfg.preset], library, progress)
     try:
@@ -108,6 +106,11 @@ def _run_test(cfg, out, library, resume, progress, stages, threads=None, specime
     finally:
         if own:
             lib.close()
+    with stop_on_signals():
+        return _run_test(cfg, out, spec, psd, lib_info, progress, stages)
+
+
+def _run_test(cfg, out, spec, psd, lib_info, progress, stages) -> DirectShear:
     ds = DirectShear(spec, cfg, out, progress, psd=psd)
     ds.info["library"] = lib_info
     if "prepare" in stages:
