@@ -2,9 +2,9 @@
 work. Every case must end in a named error (or a clean skip with its reason), never a crash,
 a hang or a silently wrong answer; and nothing already written may be lost."""
 import errno
-import re
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -769,3 +769,18 @@ def test_sigterm_during_the_first_use_library_build_stops_it_at_once(tmp_path):
             p.wait()
     assert p.returncode != 0
     assert not (tmp_path / "t" / "results.json").exists()
+
+
+def test_a_deeply_nested_json_in_a_folder_is_skipped_with_its_name(tmp_path, capsys):
+    import cv2
+
+    from clumpcore import cli
+    m = np.zeros((200, 200), np.uint8)
+    cv2.circle(m, (100, 100), 60, 255, -1)
+    cv2.imwrite(str(tmp_path / "disc.png"), m)
+    (tmp_path / "deep.json").write_text("[" * 100000 + "]" * 100000)
+    rc = cli.main(["measure", str(tmp_path)])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "deep.json" in cap.err and "nested too deeply" in cap.err and "Traceback" not in cap.err
+    assert json.loads(cap.out.strip().splitlines()[-1])["grains"] == 1
