@@ -784,3 +784,31 @@ def test_a_deeply_nested_json_in_a_folder_is_skipped_with_its_name(tmp_path, cap
     assert rc == 0, cap.err
     assert "deep.json" in cap.err and "nested too deeply" in cap.err and "Traceback" not in cap.err
     assert json.loads(cap.out.strip().splitlines()[-1])["grains"] == 1
+
+
+def test_one_line_messages_for_folders_truncated_images_and_bad_calls(tmp_path, capsys):
+    """One clean line each: a folder given for a file, a truncated TIFF (no OpenCV [ERROR] lines
+    before ours), World(threads=2**40), run(2.5)."""
+    import cv2
+
+    from clumpcore import cli, dem
+    for args, what in ((["library", "info", str(tmp_path)], "a folder, not a library file"),
+                       (["export", "csv", str(tmp_path), "--out", str(tmp_path / "x")], "a folder, not a")):
+        assert cli.main(args) == 2
+        err = capsys.readouterr().err
+        assert what in err and len(err.strip().splitlines()) == 1, err
+    m = (np.random.default_rng(0).random((400, 400)) > 0.5).astype(np.uint8) * 255
+    cv2.imwrite(str(tmp_path / "n.tif"), m)
+    data = (tmp_path / "n.tif").read_bytes()
+    (tmp_path / "t.tif").write_bytes(data[:len(data) // 2])
+    r = subprocess.run([sys.executable, "-m", "clumpcore.cli", "measure", str(tmp_path / "t.tif")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        f"clumpcore measure: error: {tmp_path / 't.tif'}: not a readable image"], r.stderr
+    with pytest.raises(cc.InputError, match=r"threads must be a whole number in \[0, "):
+        dem.World(threads=2**40)
+    w = dem.World()
+    w.add_disc(0.0, 0.0, 1e-3)
+    with pytest.raises(cc.InputError, match="whole number of steps"):
+        w.run(2.5)
+    assert w.steps_done == 0

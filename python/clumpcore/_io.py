@@ -7,6 +7,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import sys
 import tempfile
 
@@ -179,3 +180,22 @@ def check_attrs(f, path, what: str, data: bool = True) -> None:
             why = ("missing" if k not in have else "not among the checksummed ones" if k not in want
                    else "does not match its checksum")
             raise ValueError(f"{path}: {what} attribute {field!r} {why} (a damaged file)")
+
+
+def h5_reason(e: BaseException) -> str:
+    """HDF5's reason in a few words (its messages run to several lines of internals)."""
+    m = re.search(r"error message = '([^']*)'", str(e))
+    return m.group(1) if m else str(e).splitlines()[0] if str(e) else type(e).__name__
+
+
+def open_h5(path, what: str):
+    """``h5py.File(path, "r")``, or one clean ValueError naming the file and why not."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise ValueError(f"{path}: a folder, not a {what} file")
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path}: no such {what} file")
+    try:
+        return h5py.File(path, "r")
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{path}: not a readable {what} file (truncated or not HDF5: {h5_reason(e)})") from None

@@ -20,13 +20,12 @@ import os
 from dataclasses import dataclass
 from typing import Sequence
 
-import h5py
 import numpy as np
 from tqdm.auto import tqdm
 
 from . import _core
 from ._core import Material, SimulationError  # noqa: F401
-from ._io import atomic_h5, check_attrs, isatty, json_default, seal_attrs
+from ._io import atomic_h5, check_attrs, isatty, json_default, open_h5, seal_attrs
 from ._version import __version__
 from .vtk import VTKRecorder
 
@@ -68,6 +67,10 @@ class World(_core.World):
                  safety: float = 0.25, dt: float = 0.0, skin: float = 0.0,
                  local_damping: float = 0.0, max_overlap: float = 0.5, threads: int = 0,
                  density: float = PAPER["density"], wall_safety: float = 0.0, guard: float = 0.8):
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not (
+                0 <= threads <= _core.thread_limit()):
+            raise _core.InputError(f"threads must be a whole number in [0, {_core.thread_limit()}] (0: all cores), "
+                                   f"got {threads!r}")
         p = _core.DemParams()
         p.thickness, p.gravity, p.safety, p.dt, p.skin = thickness, tuple(gravity), safety, dt, skin
         p.wall_safety, p.guard = wall_safety, guard
@@ -161,6 +164,8 @@ class World(_core.World):
     # ---- running ----------------------------------------------------------------------------
     def run(self, n: int, progress: bool | None = None, chunk: int = 20000, desc: str = "dem") -> None:
         """``step(n)`` in chunks, with a progress bar when ``progress`` (default: on a tty)."""
+        if isinstance(n, bool) or not float(n).is_integer():
+            raise _core.InputError(f"run: n must be a whole number of steps, got {n!r}")
         n = int(n)
         if n < 0:
             raise _core.InputError(f"run: n must be >= 0, got {n}")
@@ -270,10 +275,7 @@ def load_checkpoint(path) -> tuple["World", dict, dict]:
     that is not a checkpoint, of another format version, truncated or corrupt is refused with
     a ValueError naming the problem."""
     path = os.fspath(path)
-    try:
-        f = h5py.File(path, "r")
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: not a readable checkpoint file (truncated or not HDF5: {e})") from None
+    f = open_h5(path, "checkpoint")
     try:
         with f:
             if f.attrs.get("format") != CHECKPOINT_FORMAT:

@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import warnings
 from dataclasses import dataclass, field
 
-import h5py
 import numpy as np
 
 from . import _core
-from ._io import atomic_h5, check_attrs, seal_attrs
+from ._io import atomic_h5, check_attrs, open_h5, seal_attrs
 from .image import EDGE_MARGIN, read_grains
 from .psd import RosinRammler, TabulatedPSD, fractions
 from .sampling import ShapeDistribution, draw_locations
@@ -66,10 +64,7 @@ class Specimen:
 
     @classmethod
     def load(cls, path) -> "Specimen":
-        try:
-            f = h5py.File(os.fspath(path), "r")
-        except OSError as e:
-            raise ValueError(f"{path}: not a readable specimen file ({e})") from None
+        f = open_h5(path, "specimen")
         try:
             return cls._load(f, path)
         except ValueError as e:

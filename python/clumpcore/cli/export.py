@@ -5,11 +5,11 @@ import dataclasses
 import json
 import os
 
-import h5py
 import numpy as np
 
 from .. import export as ex
 from .._core import union_properties
+from .._io import open_h5
 from ..dem import load_checkpoint
 from ..export.lammps_shear import to_lammps_shear
 from ..library import ClumpLibrary
@@ -22,11 +22,8 @@ from .options import Export
 
 def _export_source(path: str):
     """('scene', World) for a checkpoint, ('specimen', Specimen) or ('library', ClumpLibrary)."""
-    try:
-        with h5py.File(path, "r") as f:
-            fmt = f.attrs.get("format")
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: not a readable HDF5 file ({e})") from None
+    with open_h5(path, "checkpoint, specimen or library") as f:
+        fmt = f.attrs.get("format")
     fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
     if fmt == "clumpcore-checkpoint":
         world, attrs, _ = load_checkpoint(path)

@@ -15,6 +15,9 @@ from .grains import IMAGE_SUFFIXES, Grain, GrainSet
 from .labels import grains_from_labels, looks_like_labels
 from .masks import EDGE_MARGIN, binarize, check_edge_margin, check_min_area, frame_widths, grains_from_mask, to_gray
 
+# a damaged image is refused in one line of ours: OpenCV's own [ERROR] lines before it say nothing more
+cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+
 
 def _read_image(path: str, kind: str, min_area: float, tolerance: float, split: bool = False,
                 edge_margin: int = EDGE_MARGIN) -> GrainSet:

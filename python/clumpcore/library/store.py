@@ -8,7 +8,7 @@ import os
 import h5py
 import numpy as np
 
-from .._io import check_attrs
+from .._io import check_attrs, open_h5
 from ..clump import DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL
 from ..image import EDGE_MARGIN
 from .build import BuildLock, build_library, extend_library
@@ -148,12 +148,7 @@ class ClumpLibrary:
         ``_validate``); False checks the map alone (open + one query stays under a millisecond),
         and ``get`` still refuses a record that is not the one its key names."""
         path = os.fspath(path)
-        if not os.path.exists(path):
-            raise FileNotFoundError(f"{path}: no such library file")
-        try:
-            f = h5py.File(path, "r")
-        except OSError as e:
-            raise ValueError(f"{path}: not a readable HDF5 file (truncated or corrupt: {e})") from None
+        f = open_h5(path, "library")
         try:
             fmt = f.attrs.get("format")
             if fmt != FORMAT:
