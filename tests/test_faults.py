@@ -812,3 +812,26 @@ def test_one_line_messages_for_folders_truncated_images_and_bad_calls(tmp_path, 
     with pytest.raises(cc.InputError, match="whole number of steps"):
         w.run(2.5)
     assert w.steps_done == 0
+
+
+def test_no_leftovers_on_refusal(tmp_path, capsys):
+    """`library extend --out DIR` refuses the folder and leaves no temporary copy; `specimen
+    --plot` into a folder nobody can write refuses before writing the specimen; a shear folder
+    whose checkpoints folder is empty (a full disk before the first checkpoint) starts again."""
+    from clumpcore import cli
+    lib = str(tmp_path / "lib.h5")
+    ClumpLibrary.build(lib, synthetic=12, seed=1, shape_check="off", progress=False).close()
+    d = tmp_path / "dir"
+    d.mkdir()
+    assert cli.main(["library", "extend", lib, "--out", str(d), "--preset", "IB"]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    assert sorted(os.listdir(tmp_path)) == ["dir", "lib.h5"]
+    out = tmp_path / "s2.h5"
+    rc = cli.main(["specimen", "--preset", "GB", "--out", str(out), "--plot", "/proc/s.png"])
+    assert rc == 2 and "--plot" in capsys.readouterr().err and not out.exists()
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    args = ["shear", "--preset", "GB", "--scale", "0.1", "--box-grains", "0", "--samples", "20",
+            "--shear-fraction", "0.01", "--out", str(run)]
+    assert cli.main(args) == 0, capsys.readouterr().err
+    assert (run / "results.json").exists()

@@ -7,6 +7,7 @@ import csv
 import os
 import re
 import sys
+import tempfile
 
 from .._io import atomic_output
 from ..image import read_grains
@@ -40,6 +41,11 @@ def _writable_parent(path: str, what: str) -> None:
         raise ValueError(f"{what}: {d} is a file, so {path} cannot be created")
     if not os.access(d, os.W_OK | os.X_OK):
         raise PermissionError(f"{what}: cannot write in {d} (permission denied)")
+    try:                               # access() says yes to root where the kernel says no (/proc)
+        with tempfile.TemporaryFile(dir=d):
+            pass
+    except OSError as e:
+        raise PermissionError(f"{what}: cannot write in {d} ({e.strerror or e})") from None
 
 
 def check_output_file(path: str, what: str) -> None:

@@ -9,6 +9,7 @@ from collections import Counter
 
 import numpy as np
 
+from .._io import atomic_output
 from ..library import ClumpLibrary, default_data_dir, extend_for_presets
 from ..plots import (
     plot_library_gallery,
@@ -58,8 +59,10 @@ def cmd_library(a) -> int:
         return 0
     if a.action == "extend":
         if a.out and a.out != a.path:
-            shutil.copyfile(a.path, a.out + ".tmp-copy")
-            os.replace(a.out + ".tmp-copy", a.out)
+            check_output_file(a.out, "--out")
+            ClumpLibrary.open(a.path, verify=False).close()        # a library, before copying it
+            with atomic_output(a.out, ".h5") as tmp:               # nothing left behind on failure
+                shutil.copyfile(a.path, tmp)
         target = a.out or a.path
         rep = {}
         for name in a.preset or [n for n in PRESETS if not PRESETS[n].get("discs")]:

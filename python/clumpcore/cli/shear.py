@@ -42,7 +42,10 @@ def cmd_shear(a) -> int:
     if a.resume:
         ds = run_test(None, out=a.out, resume=True, threads=a.threads)
     else:
-        if os.path.exists(os.path.join(a.out, "checkpoints")) and not a.force:
+        ck = os.path.join(a.out, "checkpoints")
+        # a test is there when a checkpoint is (a folder left empty, by a full disk say, is not one)
+        held = os.path.isdir(ck) and any(n.endswith(".h5") for n in os.listdir(ck))
+        if held and not a.force:
             raise ValueError(f"{a.out} already holds a test: --resume it, or --force to start again")
         if a.force and os.path.isdir(os.path.join(a.out, "checkpoints")):
             shutil.rmtree(os.path.join(a.out, "checkpoints"))

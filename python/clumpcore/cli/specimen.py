@@ -44,6 +44,8 @@ def cmd_specimen(a) -> int:
     if shape is not None and a.library is None:
         raise ValueError("a specimen of clumps needs a library: give its path")
     check_output_file(a.out, "--out")
+    if a.plot:
+        check_output_file(a.plot, "--plot")           # before anything is written
     lib = ClumpLibrary.open(a.library) if shape is not None else None
     spec = make_specimen(lib, psd, shape, vessel_mm=(a.width_mm, a.height_mm), porosity=a.porosity,
                          seed=a.seed, d_cut_mm=a.d_cut_mm if a.d_cut_mm is not None else extra.get("d_cut_mm"))
