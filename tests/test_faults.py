@@ -835,3 +835,87 @@ def test_no_leftovers_on_refusal(tmp_path, capsys):
             "--shear-fraction", "0.01", "--out", str(run)]
     assert cli.main(args) == 0, capsys.readouterr().err
     assert (run / "results.json").exists()
+
+
+@pytest.mark.parametrize("field, edit, message", [
+    ("radius", lambda v: v * 1e6, "above the critical step"),
+    ("dt", lambda v: np.array([1.0]), "above the critical step"),
+    ("step", lambda v: np.array([-5]), "'step' must be >= 0"),
+    ("record_every", lambda v: np.array([-1]), "'record_every' must be >= 0"),
+    ("wall_contacts", lambda v: v + 10**9, "'wall_contacts' must count"),
+    ("format_version", lambda v: v + 1, "world state version"),
+    ("vel", lambda v: np.where(np.arange(len(v)) == 4, np.inf, v), "'vel' holds a non-finite value at 4"),
+])
+def test_impossible_checkpoint_contents_are_refused_on_load(tmp_path, field, edit, message):
+    """Well-formed files with impossible values (written by hand or by another program: our own
+    files carry checksums) are refused on load, naming the field, not at the first step."""
+    from clumpcore import dem
+    src = _scene_checkpoint(str(tmp_path / "scene.h5"))
+    with h5py.File(src, "r+") as f:
+        v = f["world"][field][()]
+        del f["world"][field]
+        f["world"].create_dataset(field, data=edit(v))
+        del f.attrs["attrs_sha256"]
+        f.attrs["generator"] = "clumpcore 0.10.0"
+    with pytest.raises(ValueError, match=message):
+        dem.load_checkpoint(src)
+
+
+def _unsealed(path):
+    """Open a file of ours for a hand edit as an older program would make it (no checksums)."""
+    f = h5py.File(path, "r+")
+    del f.attrs["attrs_sha256"]
+    if "generator" in f.attrs:
+        f.attrs["generator"] = "clumpcore 0.10.0"
+    return f
+
+
+def _replace(f, name, v):
+    del f[name]
+    f.create_dataset(name, data=v)
+
+
+@pytest.fixture(scope="module")
+def spec_file(tmp_path_factory):
+    from clumpcore.specimen import make_specimen, preset
+    psd, _, _ = preset("GB")
+    p = str(tmp_path_factory.mktemp("spec") / "gb.h5")
+    make_specimen(None, psd, None, vessel_mm=(8.0, 5.0), seed=1).save(p)
+    return p
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda f: f.attrs.__setitem__("format_version", 99), "format_version 99"),
+    (lambda f: f.attrs.__delitem__("format_version"), "format_version None"),
+    (lambda f: _replace(f, "R", np.full(f["R"].shape, 5.0)), "R must lie in"),
+    (lambda f: _replace(f, "S", -f["S"][()]), "S in"),
+    (lambda f: _replace(f, "key_loc", f["key_loc"][()] + [0, 500, 0]), "map levels"),
+    (lambda f: _replace(f, "d", f["d"][()] * 1000), "does not fit its circles"),
+    (lambda f: f.attrs.__setitem__("thickness_mm", 1e300), "thickness must be in"),
+])
+def test_impossible_specimen_contents_are_refused(spec_file, tmp_path, edit, message):
+    import shutil
+    from clumpcore.specimen import Specimen
+    p = str(tmp_path / "s.h5")
+    shutil.copy(spec_file, p)
+    with _unsealed(p) as f:
+        edit(f)
+    with pytest.raises(ValueError, match=message):
+        Specimen.load(p)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda f: (lambda r, s: (_replace(f, "R", s), _replace(f, "S", r)))(f["R"][()], f["S"][()]),
+     "does not belong at level"),
+    (lambda f: _replace(f, "area", -f["area"][()]), "area = .* must be finite and > 0"),
+    (lambda f: _replace(f, "R", np.where(np.arange(f["R"].shape[0]) == 2, np.nan, f["R"][()])), "record 2: R = nan"),
+    (lambda f: f.attrs.__setitem__("parameters", "{not json"), "parameters"),
+])
+def test_impossible_library_contents_are_refused(lib_path, tmp_path, edit, message):
+    import shutil
+    p = str(tmp_path / "l.h5")
+    shutil.copy(lib_path, p)
+    with _unsealed(p) as f:
+        edit(f)
+    with pytest.raises(ValueError, match=message):
+        ClumpLibrary.open(p)

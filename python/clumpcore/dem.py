@@ -335,6 +335,15 @@ def _check_state(path, state: dict, density: float) -> None:
     dt = np.asarray(state.get("dt", [0.0]), float)
     if dt.size and not (dt >= 0).all():
         raise ValueError(f"{path}: checkpoint time step {dt.tolist()} must be >= 0")
+    want = int(np.asarray(World().get_state()["format_version"]).ravel()[0])
+    have = np.asarray(state.get("format_version", [-1])).ravel()
+    if have.size != 1 or int(have[0]) != want:
+        raise ValueError(f"{path}: checkpoint world state version {have.tolist()}, this clumpcore reads {want}")
+    n_peb = np.asarray(state.get("radius", [])).size
+    wc = np.asarray(state.get("wall_contacts", []))
+    if wc.size and ((wc < 0).any() or (wc > n_peb).any()):
+        raise ValueError(f"{path}: checkpoint field 'wall_contacts' must count 0..{n_peb} pebbles per wall, "
+                         f"got up to {int(wc.max())}")
 
 
 # ---- shared scenes (tests and benchmarks) --------------------------------------------------

@@ -81,7 +81,8 @@ class Specimen:
                 raise ValueError(f"{path}: not a clumpcore specimen file")
             ver = f.attrs.get("format_version")
             if not (isinstance(ver, (int, np.integer)) and int(ver) == 1):
-                raise ValueError(f"{path}: specimen format_version {ver!r}: this clumpcore reads version 1")
+                raise ValueError(f"{path}: specimen format_version {getattr(ver, 'item', lambda: ver)()!r}: "
+                                 f"this clumpcore reads version 1")
             check_attrs(f, path, "specimen")
             try:
                 arrays = {n: f[n][()] for n in ("key_loc", "d", "R", "S", "circles", "offset", "area", "polar")}
@@ -122,8 +123,9 @@ def _check_specimen_arrays(a: dict, thickness: float, path) -> None:
               and (a["S"] > 0).all() and (a["S"] <= 1).all()):
         k = int(np.flatnonzero(~((a["R"] >= 0) & (a["R"] <= 1) & (a["S"] > 0) & (a["S"] <= 1)))[0])
         bad = f"particle {k}: R = {a['R'][k]!r}, S = {a['S'][k]!r} (R must lie in [0, 1], S in (0, 1])"
-    elif not ((a["key_loc"][:, :2] >= 0).all() and (a["key_loc"][:, :2] <= 100).all() and (a["key_loc"][:, 2] >= 0).all()):
-        bad = "key_loc (RL, SL, id) must hold map levels 0..100 and ids >= 0"
+    elif not (((a["key_loc"][:, :2] >= 0) & (a["key_loc"][:, :2] <= 100)).all(axis=1) & (a["key_loc"][:, 2] >= 0)
+              | (a["key_loc"] == -1).all(axis=1)).all():
+        bad = "key_loc (RL, SL, id) must hold map levels 0..100 and ids >= 0 (or -1, -1, -1: a disc)"
     else:
         # each particle's circles must be of its size: the union's area and reach against d
         off, c = a["offset"], a["circles"]

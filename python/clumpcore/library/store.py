@@ -262,13 +262,13 @@ class ClumpLibrary:
             bad = np.flatnonzero(~np.isfinite(v) | (v < 0) | (v > 1) | (np.rint(100 * v) != lv))
             if len(bad):
                 k = int(bad[0])
-                raise ValueError(f"record {k}: {name} = {v[k]!r} does not belong at level {lv[k]} "
+                raise ValueError(f"record {k}: {name} = {float(v[k])!r} does not belong at level {int(lv[k])} "
                                  f"({len(bad)} records so; {name} must lie in [0, 1] with level round(100 {name}))")
         for name in ("d_px", "area", "clump_area", "inertia"):
             v = self.column(name)
             bad = np.flatnonzero(~np.isfinite(v) | (v <= 0))
             if len(bad):
-                raise ValueError(f"record {int(bad[0])}: {name} = {v[bad[0]]!r} must be finite and > 0 "
+                raise ValueError(f"record {int(bad[0])}: {name} = {float(v[bad[0]])!r} must be finite and > 0 "
                                  f"({len(bad)} records so)")
         try:
             par = json.loads(f.attrs.get("parameters", "{}"))
