@@ -919,3 +919,20 @@ def test_impossible_library_contents_are_refused(lib_path, tmp_path, edit, messa
         edit(f)
     with pytest.raises(ValueError, match=message):
         ClumpLibrary.open(p)
+
+
+def test_a_jagged_outline_is_refused_before_minutes_of_work():
+    """A 1000-px outline zig-zagging by 1.5 px at every vertex (perimeter 60 x d) took 138 s to
+    measure before 0.11.0; it is refused at once, naming the ratio; the same outline zig-zagging
+    by 0.6 px (24 x d) is still measured."""
+    n = 20000
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    zig = np.where(np.arange(n) % 2, 1.0, -1.0)
+    for amp, ok in ((1.5, False), (0.6, True)):
+        r = 500 + amp * zig
+        xy = np.column_stack([r * np.cos(t), r * np.sin(t)])
+        if ok:
+            assert cc.measure(xy).R == pytest.approx(1.0, abs=0.02)
+        else:
+            with pytest.raises(cc.InputError, match="more than 40.*jagged"):
+                cc.measure(xy)

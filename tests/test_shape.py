@@ -268,16 +268,15 @@ def test_bad_parameters_are_named():
 
 
 def test_a_sliver_is_refused_quickly():
-    # a 1000 x 0.001 sliver: perimeter 1450 d (the limit is 200 d). Resampling it for roundness
+    # a 1000 x 0.001 sliver: perimeter 1450 d (the limit is 40 d). Resampling it for roundness
     # would take about 20 s, a thinner one minutes and gigabytes (the fuzz test below found
-    # one); it is refused instead
-    for w in (1e-3, 1e-7):
+    # one); it is refused instead, and so is a 10,000:1 needle (177 d)
+    for w in (1e-3, 1e-7, 0.05):
         with pytest.raises(ValueError, match="sliver"):
             cc.measure(np.array([[0, 0], [1000, 0], [1000, w], [0, 2 * w]], float))
-    # a 10,000:1 needle (perimeter 180 d) is still measured (S from the smoothed outline, whose
-    # 12-px window rounds a 0.1-px-wide needle: 2e-4; S_box is exact)
-    m = cc.measure(np.array([[0, 0], [1000, 0], [1000, 0.1], [0, 0.1]], float))
-    assert m.S_box == pytest.approx(1e-4, rel=1e-6) and 0 < m.S < 1e-3
+    # a 300:1 needle (perimeter 30.7 d) is still measured (S_box exact)
+    m = cc.measure(np.array([[0, 0], [1000, 0], [1000, 1000 / 300], [0, 1000 / 300]], float))
+    assert m.S_box == pytest.approx(1 / 300, rel=1e-6) and 0 < m.S < 0.01
 
 
 @settings(max_examples=150, deadline=None, derandomize=True)  # the same examples in every CI run
@@ -307,7 +306,15 @@ def test_fuzz_random_star_polygons_measure(seed):
     # jittered equal angles: every angular gap < pi, so the polygon is star-shaped and simple
     ang = (np.arange(n) + rng.uniform(0, 0.9, n)) * 2 * np.pi / n
     r = rng.uniform(0.2, 1.0, n) * 100
-    m = cc.measure(np.stack([r * np.cos(ang), r * np.sin(ang)], 1))
+    xy = np.stack([r * np.cos(ang), r * np.sin(ang)], 1)
+    try:
+        m = cc.measure(xy)
+    except cc.InputError as e:           # a star spikier than any grain: refused, naming why
+        assert "more than 40" in str(e)
+        per = np.hypot(*np.diff(np.vstack([xy, xy[:1]]), axis=0).T).sum()
+        area = 0.5 * abs(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(xy[:, 1], np.roll(xy[:, 0], -1)))
+        assert per > 40 * 2 * math.sqrt(area / math.pi) * 0.999
+        return
     assert 0 < m.S <= 1 and (math.isnan(m.R) or 0 < m.R <= 1 + 1e-12)
 
 

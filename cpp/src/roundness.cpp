@@ -136,15 +136,16 @@ Measurement measure(const Polygon& outline, const RoundnessParams& prm_in, Media
   m.centroid = mo.centroid;
   m.perimeter = perimeter(p);
   m.d = 2 * std::sqrt(m.area / M_PI);
-  // The roundness steps resample the outline at 1/std_diameter of d, so their cost grows with
-  // perimeter / d. A circle has pi, a 1000:1 needle about 56, a 10,000:1 sliver 180; beyond
-  // kMaxPerimeterRatio the outline is a sliver or a tangle, not a grain, and would take minutes
-  // and gigabytes.
-  constexpr double kMaxPerimeterRatio = 200;
+  // The roundness steps resample the outline at 1/std_diameter of d, so their cost grows faster
+  // than perimeter / d (a jagged 1000-px outline: 4.6 s at 24, 138 s at 60). A circle has pi, an
+  // S = 0.2 ellipse 5.3, a 300:1 needle about 30; beyond kMaxPerimeterRatio the outline is a
+  // sliver, a tangle or jagged far below its own scale, not a grain, and would take minutes.
+  constexpr double kMaxPerimeterRatio = 40;
   if (!(m.perimeter <= kMaxPerimeterRatio * m.d)) {
     std::ostringstream msg;
     msg << "outline perimeter is " << m.perimeter / m.d << " times its equal-area diameter (more than "
-        << kMaxPerimeterRatio << "): a sliver or a tangle, not a grain outline";
+        << kMaxPerimeterRatio << "): a sliver, a tangle or an outline jagged far below its scale, not a "
+        << "grain outline (simplify it, e.g. cv2.approxPolyDP, or measure it from a raster)";
     throw InputError(msg.str());
   }
 
