@@ -936,3 +936,34 @@ def test_a_jagged_outline_is_refused_before_minutes_of_work():
         else:
             with pytest.raises(cc.InputError, match="more than 40.*jagged"):
                 cc.measure(xy)
+
+
+def test_geojson_far_from_the_origin_or_huge(tmp_path):
+    """A grain in map coordinates (offset 5e9, size 300) measures as at the origin; at an offset
+    of 1e15 a 100-unit square is below double precision and is skipped saying so (it read "0 px"
+    before 0.11.0); a ring spanning 1e200 is skipped saying why, with no numpy overflow warning."""
+    import warnings
+
+    from clumpcore.image import read_grains
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    base = np.column_stack([150 + 150 * np.cos(t), 150 + 90 * np.sin(t)])
+
+    def write(name, xy):
+        p = tmp_path / f"{name}.json"
+        ring = xy.tolist() + [xy[0].tolist()]
+        p.write_text(json.dumps({"type": "Feature", "properties": {},
+                                 "geometry": {"type": "Polygon", "coordinates": [ring]}}))
+        return str(p)
+
+    near = read_grains(write("near", base))
+    far = read_grains(write("far", base + 5e9))
+    a, b = cc.measure(near.grains[0]), cc.measure(far.grains[0])
+    assert b.S == pytest.approx(a.S, abs=1e-6) and b.d == pytest.approx(a.d, rel=1e-9)
+    assert far.grains[0].bbox[0] == pytest.approx(5e9)
+    sq = np.array([[0, 0], [100, 0], [100, 100], [0, 100]], float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        off = read_grains(write("off", sq + 1e15))
+        huge = read_grains(write("huge", sq * 1e198))
+    assert not off.grains and "double-precision resolution" in off.skipped[0][2]
+    assert not huge.grains and "too large" in huge.skipped[0][2]

@@ -111,11 +111,28 @@ def _read_geojson(path: str, min_area: float) -> GrainSet:
             out.skipped.append((path, i, "ring has fewer than 3 points"))
             continue
         x, y = ring[:, 0], ring[:, 1]
-        area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        x0, y0 = x.min(), y.min()
+        ext = max(x.max() - x0, y.max() - y0)
+        if not ext <= 1e12:
+            out.skipped.append((path, i, f"ring spans {ext:.3g} units: too large for the geometry's double "
+                                         "precision (pixel or metre coordinates span far less)"))
+            continue
+        # the area about the ring's own corner: at a large offset (map coordinates) the shoelace
+        # sum of absolute coordinates cancels to nothing
+        xs, ys = x - x0, y - y0
+        area = 0.5 * abs(np.dot(xs, np.roll(ys, -1)) - np.dot(ys, np.roll(xs, -1)))
+        off = max(abs(x0), abs(y0))
+        if off > 1e11 * max(ext, 1e-300):
+            out.skipped.append((path, i, f"ring of size {ext:.3g} at an offset of {off:.3g}: below the "
+                                         "coordinates' double-precision resolution"))
+            continue
+        if off > 1e3 * ext:
+            # far from the origin (map coordinates): measured about its own corner, which a shape
+            # does not depend on; the bounding box keeps where it is
+            ring = np.column_stack([xs, ys])
         if area < min_area:
             out.skipped.append((path, i, f"too small: {area:.0f} px < min_area {min_area:g} px"))
             continue
-        x0, y0 = x.min(), y.min()
         out.grains.append(Grain(np.ascontiguousarray(ring), path, i, (x0, y0, x.max() - x0, y.max() - y0), float(area)))
     return out
 
