@@ -895,6 +895,7 @@ def spec_file(tmp_path_factory):
 ])
 def test_impossible_specimen_contents_are_refused(spec_file, tmp_path, edit, message):
     import shutil
+
     from clumpcore.specimen import Specimen
     p = str(tmp_path / "s.h5")
     shutil.copy(spec_file, p)
@@ -967,3 +968,30 @@ def test_geojson_far_from_the_origin_or_huge(tmp_path):
         huge = read_grains(write("huge", sq * 1e198))
     assert not off.grains and "double-precision resolution" in off.skipped[0][2]
     assert not huge.grains and "too large" in huge.skipped[0][2]
+
+
+@pytest.mark.parametrize("delay", [0.05, 0.15, 0.3])
+def test_ctrl_c_while_the_program_starts_is_quiet(tmp_path, delay):
+    """Ctrl-C in the first moments of `clumpcore measure` (while it imports) printed a
+    KeyboardInterrupt traceback before 0.11.0; it exits 130 with one line."""
+    import shutil
+    import signal
+    import time
+
+    exe = shutil.which("clumpcore", path=os.path.dirname(sys.executable))
+    if exe is None:
+        pytest.skip("the clumpcore console script is not installed beside this Python")
+    import cv2
+    m = np.zeros((100, 100), np.uint8)
+    cv2.circle(m, (50, 50), 30, 255, -1)
+    cv2.imwrite(str(tmp_path / "d.png"), m)
+    p = subprocess.Popen([exe, "measure", str(tmp_path / "d.png")], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(delay)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    if p.returncode == 0:
+        pytest.skip("the program finished before the signal")
+    assert p.returncode == 130 and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1

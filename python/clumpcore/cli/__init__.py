@@ -4,18 +4,29 @@ clump), ``options`` declares every argument, ``parser`` builds them, ``common`` 
 commands share."""
 from __future__ import annotations
 
+import os
 import sys
 
-from ..settings import validate
-from ..shear import TestStopped
-from .parser import build_parser
+try:
+    from ..settings import validate
+    from ..shear import TestStopped
+    from .parser import build_parser
+except KeyboardInterrupt:     # Ctrl-C while the program is still importing: quietly, as later
+    if os.path.basename(sys.argv[0] if sys.argv else "") == "clumpcore":
+        sys.stderr.write("clumpcore: interrupted\n")
+        os._exit(130)
+    raise
 
 __all__ = ["main", "build_parser"]
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    a = parser.parse_args(argv)
+    try:
+        parser = build_parser()
+        a = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("clumpcore: interrupted", file=sys.stderr)
+        return 130
     try:
         validate(a, parser)      # every value against its declaration, before any work
         return a.func(a)
