@@ -845,6 +845,7 @@ def test_no_leftovers_on_refusal(tmp_path, capsys):
     ("wall_contacts", lambda v: v + 10**9, "'wall_contacts' must count"),
     ("format_version", lambda v: v + 1, "world state version"),
     ("vel", lambda v: np.where(np.arange(len(v)) == 4, np.inf, v), "'vel' holds a non-finite value at 4"),
+    ("pos", lambda v: np.where(np.arange(len(v)) % 3 == 2, v, 0.0), "state is impossible: .* overlapping"),
 ])
 def test_impossible_checkpoint_contents_are_refused_on_load(tmp_path, field, edit, message):
     """Well-formed files with impossible values (written by hand or by another program: our own
@@ -995,3 +996,47 @@ def test_ctrl_c_while_the_program_starts_is_quiet(tmp_path, delay):
         pytest.skip("the program finished before the signal")
     assert p.returncode == 130 and "Traceback" not in err, err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_checkpoint_with_bad_user_json_names_the_file(tmp_path):
+    from clumpcore import dem
+    src = _scene_checkpoint(str(tmp_path / "scene.h5"))
+    with _unsealed(src) as f:
+        f.attrs["user"] = "{not json"
+    with pytest.raises(ValueError, match=r"scene.h5: checkpoint attribute 'user' is not valid JSON"):
+        dem.load_checkpoint(src)
+
+
+def test_a_specimen_without_particles_is_refused(spec_file, tmp_path):
+    import shutil
+
+    from clumpcore.specimen import Specimen
+    p = str(tmp_path / "s.h5")
+    shutil.copy(spec_file, p)
+    with _unsealed(p) as f:
+        for name in ("key_loc", "d", "R", "S", "area", "polar", "circles"):
+            v = f[name][()]
+            _replace(f, name, v[:0])
+        _replace(f, "offset", np.zeros(1, np.int64))
+    with pytest.raises(ValueError, match="holds no particle"):
+        Specimen.load(p)
+
+
+def test_a_chunk_damaged_after_a_quick_open_names_the_file_and_record(lib_path, tmp_path):
+    """open(verify=False) checks the map only; a damaged circle chunk read later is a ValueError
+    naming the file and the record, not a raw 'filter returned failure'."""
+    import shutil
+    p = str(tmp_path / "l.h5")
+    shutil.copy(lib_path, p)
+    with h5py.File(p, "r") as f:
+        info = f["xy"].id.get_chunk_info(0)
+    with open(p, "r+b") as fh:
+        fh.seek(info.byte_offset + info.size // 2)
+        b = fh.read(1)
+        fh.seek(info.byte_offset + info.size // 2)
+        fh.write(bytes([b[0] ^ 0xFF]))
+    with ClumpLibrary.open(p, verify=False) as lib:
+        with pytest.raises(ValueError, match=r"l.h5: corrupt library: record 0 cannot be read"):
+            lib.record(0)
+    with pytest.raises(ValueError, match="l.h5"):
+        ClumpLibrary.open(p)

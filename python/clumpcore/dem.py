@@ -309,6 +309,15 @@ def load_checkpoint(path) -> tuple["World", dict, dict]:
         w.set_state(state)
     except _core.InputError as e:
         raise ValueError(f"{path}: {e}") from None
+    # overlaps deeper than the engine allows: a probe world evaluates the state's contacts afresh
+    # (the loaded world keeps its own forces, so a resumed run stays bit-identical)
+    probe = World(density=density)
+    probe.set_state({**state, "forces_valid": np.zeros(1, np.int64)})
+    try:
+        probe.step(0)
+    except _core.SimulationError as e:
+        raise ValueError(f"{path}: the checkpoint's state is impossible: {e}") from None
+    del probe
     crit = w.critical_step()
     if float(w.dt) > crit * (1 + 1e-9):
         raise ValueError(f"{path}: checkpoint time step {float(w.dt):.3g} s is above the critical step "
