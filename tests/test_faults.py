@@ -805,7 +805,7 @@ def test_one_line_messages_for_folders_truncated_images_and_bad_calls(tmp_path, 
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.strip().splitlines() == [
         f"clumpcore measure: error: {tmp_path / 't.tif'}: not a readable image"], r.stderr
-    with pytest.raises(cc.InputError, match=r"threads must be a whole number in \[0, "):
+    with pytest.raises(cc.InputError, match="threads = 1099511627776 is above the limit"):
         dem.World(threads=2**40)
     w = dem.World()
     w.add_disc(0.0, 0.0, 1e-3)

@@ -67,10 +67,11 @@ class World(_core.World):
                  safety: float = 0.25, dt: float = 0.0, skin: float = 0.0,
                  local_damping: float = 0.0, max_overlap: float = 0.5, threads: int = 0,
                  density: float = PAPER["density"], wall_safety: float = 0.0, guard: float = 0.8):
-        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not (
-                0 <= threads <= _core.thread_limit()):
-            raise _core.InputError(f"threads must be a whole number in [0, {_core.thread_limit()}] (0: all cores), "
-                                   f"got {threads!r}")
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
+            raise _core.InputError(f"threads must be a whole number (0: all cores), got {threads!r}")
+        if threads > _core.thread_limit():      # before the binding, whose int cannot hold 2**40
+            raise _core.InputError(f"DEM world: threads = {threads} is above the limit {_core.thread_limit()} "
+                                   f"(8 per core, at least 64)")
         p = _core.DemParams()
         p.thickness, p.gravity, p.safety, p.dt, p.skin = thickness, tuple(gravity), safety, dt, skin
         p.wall_safety, p.guard = wall_safety, guard

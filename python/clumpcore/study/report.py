@@ -109,6 +109,9 @@ def _joint_fit(xy, y):
     return (float(coef[0]), float(coef[1])), (float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1])))
 
 
+PAPER_RANGE = {"R": (0.15, 0.62), "S": (0.32, 0.72)}   # the clump soils' span of Rm and Sm
+
+
 def trends(summary: dict) -> list:
     """The paper's trends, each judged against the seed-to-seed spread:
 
@@ -152,6 +155,10 @@ def trends(summary: dict) -> list:
             b, se = (None, None) if fit is None else (fit[0][k], fit[1][k])
             judge(f"{q}~{x}|clumps", f"{q} rises as {x} falls among the clump soils (joint fit, d{q}/d{x}m)",
                   b, se, -1)
+            # the same as the change over the paper's range (R 0.62 -> 0.15, S 0.72 -> 0.32)
+            lo, hi = PAPER_RANGE[x]
+            out[-1].update(effect=None if b is None else b * (lo - hi), effect_se=None if se is None else se * (hi - lo),
+                           effect_range=f"{x} {hi:g} -> {lo:g}")
     discs = [r[STRENGTH_MEASURE] for r in rows if is_discs(r["soil"]) and r.get(STRENGTH_MEASURE) is not None]
     others = [r[STRENGTH_MEASURE] for r in clumps if r.get(STRENGTH_MEASURE) is not None]
     if len(discs) >= 2 and len(others) >= 2:
@@ -210,11 +217,15 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
     if failed:
         L += ["", "Failed tests:", ""] + [f"- {r['soil']} seed {r['seed']}: {r['status']}" for r in failed]
     L += ["", "## The paper's trends, against the seed-to-seed spread", "",
-          "| trend | estimate | standard error | verdict |", "|---|---|---|---|"]
+          "| trend | estimate | standard error | as a change over the paper's range | verdict |",
+          "|---|---|---|---|---|"]
     for t in trends(summary):
         e = "-" if t["estimate"] is None else f"{t['estimate']:.3g}"
         se = "-" if t["se"] is None else f"{t['se']:.2g}"
-        L.append(f"| {t['trend']} | {e} | {se} | {t['verdict']} |")
+        ch = "" if t.get("effect") is None else (
+            f"{t['effect']:+.1f}" + ("" if t.get("effect_se") is None else f" ± {t['effect_se']:.1f}")
+            + f" ({t['effect_range']})")
+        L.append(f"| {t['trend']} | {e} | {se} | {ch} | {t['verdict']} |")
     if supply_rep:
         L += ["", "## Library supply of each soil's (R, S) distribution", "",
               "| soil | mass on empty locations | mean move (R, S units) | target mean R, S | drawn mean R, S |",
