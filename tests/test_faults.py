@@ -53,12 +53,18 @@ def _write(path, data):
 
 
 def _rewrite(path, name, data, **kw):
+    """Rewrite a dataset with a valid HDF5 checksum, as an older clumpcore's file (no seal) would
+    carry it: only the structural and value checks can tell (a sealed file is refused by its
+    seal first: tests/test_faults_flip.py)."""
     with h5py.File(path, "r+") as f:
         attrs = dict(f[name].attrs)
         del f[name]
         f.create_dataset(name, data=data, **kw)
         for k, v in attrs.items():
             f[name].attrs[k] = v
+        if "attrs_sha256" in f.attrs:
+            del f.attrs["attrs_sha256"]
+            f.attrs["generator"] = "clumpcore 0.10.0"
 
 
 # ---- library files ----------------------------------------------------------------------------
@@ -395,7 +401,7 @@ def test_cli_names_bad_parameters(tmp_path):
                         "--out", tmp_path / "s.h5")
     _one_line_error(code, err, "holds no particle")
     code, _, err = _cli("library", "build", tmp_path / "l.h5", "--synthetic", "-3")
-    _one_line_error(code, err, "--synthetic (random synthetic grains) must be >= 0, got -3")
+    _one_line_error(code, err, "--synthetic (random synthetic grains) must be in [0, 1e+07], got -3")
     assert not os.path.exists(tmp_path / "l.h5")
 
 
@@ -514,8 +520,8 @@ def test_messages_name_the_real_problem(tmp_path):
     t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
     with pytest.raises(ValueError, match="px across .* scale vector outlines"):
         cc.make_clump(np.column_stack([0.3 * np.cos(t), 0.2 * np.sin(t)]))
-    # a 2000:1 sliver: the clump's raster check cannot see it, and the message says why
-    with pytest.raises(ValueError, match="too thin for a raster of its clump"):
+    # a 2000:1 sliver is no grain outline (perimeter 79 x d), and the message says why
+    with pytest.raises(ValueError, match="more than 40.*a sliver"):
         cc.make_clump(np.array([[0, 0], [20000, 0], [20000, 10], [0, 10]], float))
 
 

@@ -169,7 +169,7 @@ def check_attrs(f, path, what: str, data: bool = True) -> None:
     try:
         have = attr_digests(f, data)
     except (OSError, KeyError, ValueError, TypeError, UnicodeError, RuntimeError, AttributeError) as e:
-        raise ValueError(f"{path}: {what} attributes are unreadable ({e})") from None
+        raise ValueError(f"{path}: corrupt {what} (a dataset or attribute fails to read: {h5_reason(e)})") from None
     if not data:
         want = {k: v for k, v in want.items() if not k.endswith("@@data")}
     for k in sorted(set(want) | set(have)):
