@@ -9,6 +9,7 @@ import pytest
 
 import clumpcore as cc
 from clumpcore import _core, synthetic as sy
+from clumpcore._io import seal_attrs
 from clumpcore.library import FORMAT_VERSION, QUANTUM, ClumpLibrary, items_from
 
 
@@ -117,7 +118,10 @@ def test_a_library_from_an_older_roundness_warns_once(tmp_path, small_lib):
         shutil.copy(small_lib.path, p)
         with h5py.File(p, "r+") as f:
             f.attrs["generator"] = gen
-            del f.attrs["attrs_sha256"]      # as written before 0.11.0: no attribute checksums
+            if gen in ("clumpcore 0.9.1", "clumpcore 0.9.2"):
+                del f.attrs["attrs_sha256"]      # as written before 0.11.0: no seal
+            else:
+                seal_attrs(f)                    # as that version writes it
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
             ClumpLibrary.open(p).close()

@@ -124,6 +124,7 @@ def test_corrupt_specimen_files_are_refused(lib, tmp_path):
         p.write_bytes(good.read_bytes())
         with h5py.File(p, "r+") as f:
             edit(f)
+            del f.attrs["attrs_sha256"]      # as an older clumpcore's file: the value checks must tell
         return p
 
     def replace(f, name, data):
@@ -148,8 +149,15 @@ def test_corrupt_specimen_files_are_refused(lib, tmp_path):
     raw[at + 20] ^= 0x10
     flipped = tmp_path / "flipped.h5"
     flipped.write_bytes(bytes(raw))
-    with pytest.raises(ValueError, match="corrupt specimen file"):
+    with pytest.raises(ValueError, match="corrupt specimen"):
         Specimen.load(flipped)
+    # the same edit on a sealed file is refused by its seal
+    p = tmp_path / "sealed_edit.h5"
+    p.write_bytes(good.read_bytes())
+    with h5py.File(p, "r+") as f:
+        replace(f, "R", f["R"][:-1])
+    with pytest.raises(ValueError, match="does not match its checksum"):
+        Specimen.load(p)
 
 
 def _ar(sp):

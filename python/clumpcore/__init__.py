@@ -6,34 +6,48 @@ turning them into corner-preserving clumps, clump libraries and virtual specimen
 DEM engine (``clumpcore.dem``).
 """
 import os as _os
+import signal as _signal
 import sys as _sys
 
-try:
-    from . import dem, shear, synthetic
-    from ._core import ComputeError, InputError  # noqa: F401
-    from ._version import __version__
-    from .clump import DEFAULT_AR, DEFAULT_R_TOL, DEFAULT_S_TOL, Clump, ClumpParams, clump_params, make_clump
-    from .image import (
-        Grain,
-        GrainSet,
-        grains_from_labels,
-        grains_from_mask,
-        mask_of_outline,
-        read_grains,
-        rotated_masks,
-    )
-    from .library import ClumpLibrary
-    from .psd import RosinRammler, TabulatedPSD, fractions
-    from .sampling import ShapeDistribution
-    from .shape import R_MIN_D_PX, Measurement, RoundnessParams, measure, measure_many, params
-    from .specimen import PRESETS, Specimen, make_specimen
-except KeyboardInterrupt:
-    # Ctrl-C while the command line program is still importing: it stops quietly, as it does
-    # later (exit 130); a program importing clumpcore gets its KeyboardInterrupt
-    if _os.path.basename(_sys.argv[0] if _sys.argv else "") == "clumpcore":
-        _sys.stderr.write("clumpcore: interrupted\n")
-        _os._exit(130)
-    raise
+
+def _quiet_interrupt(signum, frame):         # pragma: no cover (a process that ends here)
+    _sys.stderr.write("clumpcore: interrupted\n")
+    _os._exit(130)
+
+
+# Ctrl-C while the command line program is still importing stops it quietly, as it does later
+# (exit 130, one line); `clumpcore.cli.main` puts Python's own handler back. A program that
+# imports clumpcore keeps its KeyboardInterrupt.
+if (_os.path.basename(_sys.argv[0] if _sys.argv else "") == "clumpcore"
+        and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler):
+    _signal.signal(_signal.SIGINT, _quiet_interrupt)
+
+from . import dem, shear, synthetic  # noqa: E402
+from ._core import ComputeError, InputError  # noqa: E402, F401
+from ._version import __version__  # noqa: E402
+from .clump import (  # noqa: E402
+    DEFAULT_AR,
+    DEFAULT_R_TOL,
+    DEFAULT_S_TOL,
+    Clump,
+    ClumpParams,
+    clump_params,
+    make_clump,
+)
+from .image import (  # noqa: E402
+    Grain,
+    GrainSet,
+    grains_from_labels,
+    grains_from_mask,
+    mask_of_outline,
+    read_grains,
+    rotated_masks,
+)
+from .library import ClumpLibrary  # noqa: E402
+from .psd import RosinRammler, TabulatedPSD, fractions  # noqa: E402
+from .sampling import ShapeDistribution  # noqa: E402
+from .shape import R_MIN_D_PX, Measurement, RoundnessParams, measure, measure_many, params  # noqa: E402
+from .specimen import PRESETS, Specimen, make_specimen  # noqa: E402
 
 __all__ = [
     "Grain", "GrainSet", "read_grains", "grains_from_mask", "grains_from_labels", "mask_of_outline", "rotated_masks",

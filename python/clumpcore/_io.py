@@ -198,4 +198,4 @@ def open_h5(path, what: str):
     try:
         return h5py.File(path, "r")
     except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: not a readable {what} file (truncated or not HDF5: {h5_reason(e)})") from None
+        raise ValueError(f"{path}: not a readable HDF5 file, so no {what} (truncated or corrupt: {h5_reason(e)})") from None

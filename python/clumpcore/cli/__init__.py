@@ -4,23 +4,19 @@ clump), ``options`` declares every argument, ``parser`` builds them, ``common`` 
 commands share."""
 from __future__ import annotations
 
-import os
+import signal
 import sys
 
-try:
-    from ..settings import validate
-    from ..shear import TestStopped
-    from .parser import build_parser
-except KeyboardInterrupt:     # Ctrl-C while the program is still importing: quietly, as later
-    if os.path.basename(sys.argv[0] if sys.argv else "") == "clumpcore":
-        sys.stderr.write("clumpcore: interrupted\n")
-        os._exit(130)
-    raise
+from ..settings import validate
+from ..shear import TestStopped
+from .parser import build_parser
 
 __all__ = ["main", "build_parser"]
 
 
 def main(argv=None) -> int:
+    if getattr(signal.getsignal(signal.SIGINT), "__name__", "") == "_quiet_interrupt":
+        signal.signal(signal.SIGINT, signal.default_int_handler)    # KeyboardInterrupt from here on
     try:
         parser = build_parser()
         a = parser.parse_args(argv)
