@@ -1046,3 +1046,14 @@ def test_a_chunk_damaged_after_a_quick_open_names_the_file_and_record(lib_path, 
             lib.record(0)
     with pytest.raises(ValueError, match="l.h5"):
         ClumpLibrary.open(p)
+
+
+def test_a_negative_seed_is_named_in_the_python_api(tmp_path):
+    """numpy's "expected non-negative integer" named nothing; every seeded call names its seed."""
+    with pytest.raises(ValueError, match="seed must be a whole number >= 0, got -1"):
+        ClumpLibrary.build(str(tmp_path / "y.h5"), synthetic=5, seed=-1, progress=False)
+    assert not (tmp_path / "y.h5").exists()
+    with pytest.raises(ValueError, match="seed must be a whole number >= 0, got -1"):
+        cc.make_specimen(None, cc.RosinRammler(1.0, 4.0), None, vessel_mm=(8, 5), seed=-1)
+    with pytest.raises(ValueError, match="seed must be a whole number >= 0, got 1.5"):
+        cc.make_specimen(None, cc.RosinRammler(1.0, 4.0), None, vessel_mm=(8, 5), seed=1.5)

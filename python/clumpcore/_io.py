@@ -199,3 +199,11 @@ def open_h5(path, what: str):
         return h5py.File(path, "r")
     except (OSError, ValueError) as e:
         raise ValueError(f"{path}: not a readable HDF5 file, so no {what} (truncated or corrupt: {h5_reason(e)})") from None
+
+
+def seeded(seed, what: str = "seed") -> np.random.Generator:
+    """``np.random.default_rng(seed)`` for a whole number >= 0, else a ValueError naming ``what``
+    (numpy's own message, "expected non-negative integer", names nothing)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{what} must be a whole number >= 0, got {seed!r}")
+    return np.random.default_rng(int(seed))

@@ -25,7 +25,7 @@ from tqdm.auto import tqdm
 
 from . import _core
 from ._core import Material, SimulationError  # noqa: F401
-from ._io import atomic_h5, check_attrs, isatty, json_default, open_h5, seal_attrs
+from ._io import atomic_h5, check_attrs, isatty, json_default, open_h5, seal_attrs, seeded
 from ._version import __version__
 from .vtk import VTKRecorder
 
@@ -136,7 +136,7 @@ class World(_core.World):
             raise _core.InputError(f"origin must be two finite numbers, got {origin}")
         if not (np.isfinite(gap) and gap >= 0):
             raise _core.InputError(f"gap must be >= 0, got {gap}")
-        rng = np.random.default_rng(seed)
+        rng = seeded(seed)
         idx = np.arange(spec.N) if select is None else np.asarray(select, dtype=int)
         dens = np.broadcast_to(np.asarray(self.density if density is None else density, float), idx.shape)
         circ = [spec.circles[spec.offset[k]:spec.offset[k + 1]] * 1e-3 for k in idx]
@@ -389,7 +389,7 @@ def rain_scene(n_clumps: int = 2500, pebbles: int = 8, size: float = 1e-3, seed:
     """Clumps on a jittered lattice in a box (each clump, at any rotation, fits its lattice
     cell): the scene the benchmark packs and runs (same layout in LAMMPS) and the tests check.
     ``size`` is each clump's length (m); ``aspect`` is the lattice's columns / rows."""
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     pitch = 1.15 * size
     cols = max(1, int(round(np.sqrt(n_clumps * aspect))))
     rows = -(-n_clumps // cols)
@@ -433,7 +433,7 @@ def pack(world: World, g_boost: float = 100.0, ratio: float = 1e-3, chunk: int =
 def disc_scene(n: int, radius: float = 0.5e-3, seed: int = 0, spread: float = 0.2,
                threads: int = 0, friction: float = 0.3) -> Scene:
     """Discs (radii ± ``spread``) on a jittered lattice in a box: the disc fast path."""
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     pitch = 2.3 * radius * (1 + spread)
     cols = max(1, int(np.sqrt(n)))
     rows = -(-n // cols)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from ._io import atomic_h5, check_attrs, open_h5, seal_attrs
+from ._io import atomic_h5, check_attrs, open_h5, seal_attrs, seeded
 from .image import EDGE_MARGIN, read_grains
 from .psd import RosinRammler, TabulatedPSD, fractions
 from .sampling import ShapeDistribution, draw_locations
@@ -167,7 +167,7 @@ def make_specimen(lib, psd, shape: ShapeDistribution | None, vessel_mm=(100.0, 4
     if n_total > max_particles:
         raise ValueError(f"the specimen would have {n_total:,} particles (about {n_total * 1.3e-6:,.1f} GB), above "
                          f"max_particles = {max_particles:,}: shrink the vessel, coarsen the sizes, or raise the limit")
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     d = np.repeat(fr.size_mm, fr.count)
     rng.shuffle(d)
     n = len(d)

@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from . import _core
+from ._io import seeded
 
 __all__ = [
     "AnalyticShape", "disc", "ellipse", "rounded_polygon", "rounded_rectangle", "rectangle_with_corners",
@@ -150,7 +151,7 @@ def smooth_noise(shape, corr_px: float, seed: int = 0) -> np.ndarray:
     sigma corr_px / sqrt(2)). Reproducible from ``seed``."""
     if not corr_px > 0:
         raise ValueError(f"noise correlation length must be > 0 px, got {corr_px}")
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     pad = int(np.ceil(4 * corr_px))                          # keep the border's blur out of the field
     w = rng.standard_normal((shape[0] + 2 * pad, shape[1] + 2 * pad))
     g = cv2.GaussianBlur(w, (0, 0), corr_px / np.sqrt(2), borderType=cv2.BORDER_REFLECT)
@@ -254,7 +255,7 @@ def random_specs(n: int, seed: int = 0, target=None, diameter_px: int = 128) -> 
     """``n`` grain recipes spread over the R-S map, reproducible from ``seed``. ``target``: an
     optional list of (R, S) locations to aim at (e.g. under-filled map cells); the recipe's
     knobs are set from them, but the measured R and S decide where a grain is filed."""
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     out = []
     for i in range(n):
         if target is not None and len(target):
@@ -276,7 +277,7 @@ def aimed_specs(targets, seed: int = 0, diameter_px: int = 128, jitter: float = 
     (``random_specs`` sets e = S, which lands rounded elongated targets too round-ended: R 0.62,
     S 0.32 came out at S 0.50.) Reproducible from ``seed``; measured R and S still decide
     where each grain is filed."""
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     out = []
     for R, S in targets:
         R = float(np.clip(R + rng.normal(0, jitter), 0.05, 0.95))

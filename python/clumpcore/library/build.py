@@ -19,7 +19,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .. import _core
-from .._io import atomic_output, isatty
+from .._io import atomic_output, isatty, seeded
 from ..clump import DEFAULT_AR, ClumpParams, make_clump
 from ..image import EDGE_MARGIN, grains_from_mask, read_grains
 from ..sampling import supply
@@ -256,6 +256,7 @@ def build_library(path, sources=(), synthetic: int = 0, seed: int = 0, ar: float
                   min_d_px: float | None = None, stop_after: int | None = None) -> bool:
     """Build the library at ``path`` (see ``ClumpLibrary.build``); False when stopped on purpose
     after ``stop_after`` chunks (tests), True when the file is written."""
+    seeded(seed, "seed")                  # checked before any work, naming it
     for name, v in (("synthetic", synthetic), ("targeted", targeted)):
         if not (isinstance(v, (int, np.integer)) and 0 <= v <= MAX_SYNTHETIC):
             raise ValueError(f"{name} must be a whole number in [0, {MAX_SYNTHETIC:,}] (100 times the default "
@@ -373,7 +374,7 @@ def extend_library(state, path, shape, out, per_cell, min_weight, rounds, max_gr
     rp_d, cp = gen["roundness"], ClumpParams.from_dict(gen["clump"])
     shape_check = shape_mode(gen["clump"].get("shape_check", False))
     w = shape.grid_weights()
-    rng = np.random.default_rng(seed)
+    rng = seeded(seed)
     new_parts, made, added = [], 0, 0
     own = executor is None
     if own:
