@@ -47,13 +47,33 @@ def pooled_sd(rows: list, q: str) -> tuple:
     return (math.sqrt(ss / dof), dof) if dof else (float("nan"), 0)
 
 
-def effect_se(soils: list, seeds: dict, sd: float) -> tuple:
+def lack_of_fit(rows: list, soils: list, q: str, sd_seed: float) -> tuple:
+    """(sd of the soils about the R + S plane beyond their seeds' scatter, soils used): the
+    residual variance of the soil means' joint fit, less the seeds' share of it."""
+    means, n = [], []
+    for soil in soils:
+        v = [r[q] for r in rows if r["soil"] == soil and r.get(q) is not None]
+        if v:
+            means.append((soil, float(np.mean(v))))
+            n.append(len(v))
+    if len(means) < 4:
+        return float("nan"), len(means)
+    X = np.array([[SOIL_TABLE[s]["Rm"], SOIL_TABLE[s]["Sm"], 1.0] for s, _ in means])
+    y = np.array([m for _, m in means])
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    s2 = float(((y - X @ coef) ** 2).sum()) / (len(y) - 3)
+    seed_share = sd_seed ** 2 * float(np.mean([1.0 / k for k in n])) if math.isfinite(sd_seed) else 0.0
+    return math.sqrt(max(0.0, s2 - seed_share)), len(means)
+
+
+def effect_se(soils: list, seeds: dict, sd: float, lof: float = 0.0) -> tuple:
     """Standard errors of the R and S effects over the paper's ranges from the joint fit
     phi = a R + b S + c over ``seeds[soil]`` tests of each soil, each with scatter ``sd``."""
-    X = np.array([[SOIL_TABLE[s]["Rm"], SOIL_TABLE[s]["Sm"], 1.0] for s in soils for _ in range(seeds[s])])
-    M = np.linalg.inv(X.T @ X)
-    return (sd * (R_RANGE[1] - R_RANGE[0]) * math.sqrt(M[0, 0]),
-            sd * (S_RANGE[1] - S_RANGE[0]) * math.sqrt(M[1, 1]))
+    # each soil's mean carries its seeds' scatter / n and the soil's own departure from the plane
+    X = np.array([[SOIL_TABLE[s]["Rm"], SOIL_TABLE[s]["Sm"], 1.0] for s in soils])
+    w = np.array([1.0 / (lof ** 2 + sd ** 2 / seeds[s]) for s in soils])
+    M = np.linalg.inv(X.T @ (w[:, None] * X))
+    return ((R_RANGE[1] - R_RANGE[0]) * math.sqrt(M[0, 0]), (S_RANGE[1] - S_RANGE[0]) * math.sqrt(M[1, 1]))
 
 
 def main() -> int:
@@ -78,22 +98,29 @@ def main() -> int:
         sd, dof = pooled_sd(rows, q)
         if not math.isfinite(sd):
             continue
+        lof, n_soils = lack_of_fit(rows, clumps, q, sd)
+        lof = lof if math.isfinite(lof) else 0.0
         # the fewest seeds, equal for every clump soil, that reach the target on both effects
         plan = None
         for n in range(2, a.max_seeds + 1):
             seeds = {s: n for s in clumps}
-            se_r, se_s = effect_se(clumps, seeds, sd)
+            se_r, se_s = effect_se(clumps, seeds, sd, lof)
             if max(se_r, se_s) <= a.target:
                 plan = (n, se_r, se_s)
                 break
-        entry = {"sd_deg": round(sd, 2), "sd_dof": dof}
+        floor_r, floor_s = effect_se(clumps, {s: 10**9 for s in clumps}, sd, lof)
+        entry = {"sd_deg": round(sd, 2), "sd_dof": dof, "soils_off_the_plane_sd_deg": round(lof, 2),
+                 "soils_fitted": n_soils, "se_with_endless_seeds": [round(floor_r, 2), round(floor_s, 2)]}
         if plan:
             n, se_r, se_s = plan
             hours = (n * sum(cost[s] for s in clumps) + cost["GB"] * n + cost["WGLB"]) / 3600
             entry.update(seeds_per_clump_soil=n, se_R_effect=round(se_r, 2), se_S_effect=round(se_s, 2),
                          hours=round(hours, 2), within_budget=bool(hours <= a.hours))
         else:
-            entry.update(seeds_per_clump_soil=None, note=f"more than {a.max_seeds} seeds per soil")
+            entry.update(seeds_per_clump_soil=None,
+                         note=(f"unreachable: the soils' own departure from the R + S plane leaves standard errors "
+                               f"of {floor_r:.2f} and {floor_s:.2f} deg with any number of seeds"
+                               if max(floor_r, floor_s) > a.target else f"more than {a.max_seeds} seeds per soil"))
         out["measures"][q] = entry
     json.dump(out, sys.stdout, indent=1)
     print()
