@@ -882,6 +882,14 @@ def _replace(f, name, v):
     f.create_dataset(name, data=v)
 
 
+def _edited(src, tmp_path, name, edit):
+    """A copy of ``src`` edited by ``edit(h5py.File)`` as an older program would (no seal)."""
+    p = _copy(src, tmp_path, name)
+    with _unsealed(p) as f:
+        edit(f)
+    return p
+
+
 @pytest.fixture(scope="module")
 def spec_file(tmp_path_factory):
     from clumpcore.specimen import make_specimen, preset
@@ -901,15 +909,9 @@ def spec_file(tmp_path_factory):
     (lambda f: f.attrs.__setitem__("thickness_mm", 1e300), "thickness must be in"),
 ])
 def test_impossible_specimen_contents_are_refused(spec_file, tmp_path, edit, message):
-    import shutil
-
     from clumpcore.specimen import Specimen
-    p = str(tmp_path / "s.h5")
-    shutil.copy(spec_file, p)
-    with _unsealed(p) as f:
-        edit(f)
     with pytest.raises(ValueError, match=message):
-        Specimen.load(p)
+        Specimen.load(_edited(spec_file, tmp_path, "s.h5", edit))
 
 
 @pytest.mark.parametrize("edit, message", [
@@ -920,13 +922,8 @@ def test_impossible_specimen_contents_are_refused(spec_file, tmp_path, edit, mes
     (lambda f: f.attrs.__setitem__("parameters", "{not json"), "parameters"),
 ])
 def test_impossible_library_contents_are_refused(lib_path, tmp_path, edit, message):
-    import shutil
-    p = str(tmp_path / "l.h5")
-    shutil.copy(lib_path, p)
-    with _unsealed(p) as f:
-        edit(f)
     with pytest.raises(ValueError, match=message):
-        ClumpLibrary.open(p)
+        ClumpLibrary.open(_edited(lib_path, tmp_path, "l.h5", edit))
 
 
 def test_a_jagged_outline_is_refused_before_minutes_of_work():
@@ -1014,26 +1011,20 @@ def test_a_checkpoint_with_bad_user_json_names_the_file(tmp_path):
 
 
 def test_a_specimen_without_particles_is_refused(spec_file, tmp_path):
-    import shutil
-
     from clumpcore.specimen import Specimen
-    p = str(tmp_path / "s.h5")
-    shutil.copy(spec_file, p)
-    with _unsealed(p) as f:
+
+    def empty(f):
         for name in ("key_loc", "d", "R", "S", "area", "polar", "circles"):
-            v = f[name][()]
-            _replace(f, name, v[:0])
+            _replace(f, name, f[name][()][:0])
         _replace(f, "offset", np.zeros(1, np.int64))
     with pytest.raises(ValueError, match="holds no particle"):
-        Specimen.load(p)
+        Specimen.load(_edited(spec_file, tmp_path, "s.h5", empty))
 
 
 def test_a_chunk_damaged_after_a_quick_open_names_the_file_and_record(lib_path, tmp_path):
     """open(verify=False) checks the map only; a damaged circle chunk read later is a ValueError
     naming the file and the record, not a raw 'filter returned failure'."""
-    import shutil
-    p = str(tmp_path / "l.h5")
-    shutil.copy(lib_path, p)
+    p = _copy(lib_path, tmp_path, "l.h5")
     with h5py.File(p, "r") as f:
         info = f["xy"].id.get_chunk_info(0)
     with open(p, "r+b") as fh:
