@@ -20,6 +20,12 @@ __all__ = ["Stages"]
 log = logging.getLogger("clumpcore.shear")
 
 
+def _fastest(world) -> float:
+    """The largest body speed (m/s; 0 for an empty world)."""
+    v = world.velocities
+    return float(np.max(np.hypot(v[:, 0], v[:, 1]))) if len(v) else 0.0
+
+
 class Stages:
     """The stages and the analysis of ``DirectShear`` (a mixin: the state lives in DirectShear)."""
 
@@ -56,8 +62,7 @@ class Stages:
             if not w.params.skin > 0:
                 return
             auto = self.info["skin_auto"] = w.params.skin / self.cfg.rain_skin
-        v = w.velocities
-        vmax = float(np.max(np.hypot(v[:, 0], v[:, 1]))) if len(v) else 0.0
+        vmax = _fastest(w)
         want = min(max(2 * 10 * vmax * float(w.dt), auto), self.cfg.rain_skin * auto)
         p = w.params
         have = p.skin if p.skin > 0 else auto
@@ -87,6 +92,7 @@ class Stages:
             dens[scaled] = c.density * a_floor / area[scaled]
         ids = w.add_specimen(spec, L, origin=(0.0, 0.0), gap=0.05, seed=c.seed, density=dens,
                              order="random")
+        d_max = float(2 * math.sqrt(float(area.max()) / math.pi))     # the largest grain (mm)
         order = np.argsort(ids)
         self.areas = (area * 1e-6)[order]                 # m² per body, in body order
         w.step(0)      # pebble positions of the placed bodies
@@ -98,8 +104,7 @@ class Stages:
         self.world = w
         self.info.update(N=int(spec.N), pebbles=int(w.n_pebbles), d50_mm=d50,
                          mass_floor_bodies=int(scaled.sum()), mass_floor_mm=float(floor_mm),
-                         largest_grain_mm=float(2 * math.sqrt(float(area.max()) / math.pi)),
-                         box_height_grains=float(H * 1e3 / (2 * math.sqrt(float(area.max()) / math.pi))),
+                         largest_grain_mm=d_max, box_height_grains=float(H * 1e3 / d_max),
                          mass_floor_area_fraction=float(area[scaled].sum() / area.sum()),
                          mass_floor_max_factor=float((dens / c.density).max()),
                          column_top_mm=top_pebble * 1e3, dt_rain=float(w.dt),
@@ -130,8 +135,7 @@ class Stages:
                 # through the viscous background every falling body moves at about the terminal
                 # speed once 1/drag has passed several times: the pile is down when none is
                 # faster than 2 % of it
-                v = w.velocities
-                vmax = float(np.max(np.hypot(v[:, 0], v[:, 1]))) if len(v) else 0.0
+                vmax = _fastest(w)
                 self.info["rain_peak_speed"] = max(self.info.get("rain_peak_speed", 0.0), vmax)
                 if float(w.time) - t_start > 5.0 / w.params.drag and vmax < 0.02 * c.deposit_speed:
                     self.info["rain_end"] = (f"at rest: no body faster than 2 % of the terminal speed "
@@ -144,8 +148,7 @@ class Stages:
                 # every body has had twice the time to fall the whole column: a pile at rest is
                 # at rest, however little energy its fall had (a sparse pile of a few bodies
                 # never reaches the energy rule's peak)
-                v = w.velocities
-                if float(np.max(np.hypot(v[:, 0], v[:, 1]))) < 0.02 * v_impact:
+                if _fastest(w) < 0.02 * v_impact:
                     self.info["rain_end"] = ("at rest: no body faster than 2 % of the impact speed, twice the "
                                              "column's fall time after the start")
                     return True
@@ -171,11 +174,10 @@ class Stages:
             return False
 
         def state():
-            v = w.velocities
             if gentle:
-                return f"fastest body {float(np.max(np.hypot(v[:, 0], v[:, 1]))) / (0.02 * c.deposit_speed):.3g} x its limit"
+                return f"fastest body {_fastest(w) / (0.02 * c.deposit_speed):.3g} x its limit"
             return (f"KE {w.kinetic_energy() / (c.rain_energy * scale):.3g} x the end level, fastest body "
-                    f"{float(np.max(np.hypot(v[:, 0], v[:, 1]))) / (0.02 * v_impact):.3g} x its limit")
+                    f"{_fastest(w) / (0.02 * v_impact):.3g} x its limit")
 
         steps = self._until(landed, "rain", "prepare", state)
         p = w.params
