@@ -208,7 +208,10 @@ def b_shear(cc, quick, reps, work):
         import shutil
 
         shutil.rmtree(out)
-    cfg = ShearConfig(preset="GB", scale=0.12) if quick else ShearConfig(preset="IB", scale=0.12)
+    # the same test on every version: 0.10.0's relative mass floor, and (from 0.11.0) the box
+    # rule waived for this small timing box
+    same = {"mass_floor": 0.5} | ({"box_grains": 0.0} if "box_grains" in ShearConfig.__dataclass_fields__ else {})
+    cfg = ShearConfig(preset="GB" if quick else "IB", scale=0.12, **same)
     lib = None if quick else str(Path(work) / "lib2000.h5")
     t0 = time.perf_counter()
     ds = run_test(cfg, out=str(out), library=lib, progress=False)
@@ -297,6 +300,8 @@ def _stat(v):
 
 def compare(cur: dict, ref: dict | None) -> tuple[list, list]:
     rows, failures = [], []
+    # an item the current build cannot run is a failure, not a row to read past
+    failures += [f"{name}: {item['error']}" for name, item in cur["items"].items() if "error" in item]
     for name, item in cur["items"].items():
         r_item = (ref or {}).get("items", {}).get(name, {})
         if "error" in item:
