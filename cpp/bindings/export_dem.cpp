@@ -266,6 +266,14 @@ void bind_world_arrays(WorldClass& c) {
          "A horizontal split plane at height y (m; NaN: off): wall forces are also summed over the bodies "
          "above it (wall_forces_above, record()['wall_above_mean'] with 'above_mass').")
     .def_property_readonly("split", &World::split)
+    .def("set_band", &World::set_band, pyb::arg("x0"), pyb::arg("x1"), pyb::arg("y0"), pyb::arg("y1"),
+         "A measurement rectangle (m; x0 NaN: off) whose Love-Weber stress is recorded as interval means "
+         "(record()['band_mean']: sxx, sxy, syx, syy in Pa, tension positive; the first index the force's).")
+    .def_property_readonly("band", &World::band)
+    .def("band_stress", &World::band_stress, pyb::arg("x0"), pyb::arg("x1"), pyb::arg("y0"), pyb::arg("y1"),
+         "The Love-Weber stress (Pa, tension positive: sxx, sxy, syx, syy, the first index the force's) of "
+         "a rectangle now: each contact force times the part of its lever arm (body centre to contact "
+         "point) inside it, over its area x thickness.")
     .def("wall_forces_above", [](const World& w) {
       Array a({static_cast<pyb::ssize_t>(w.walls().size()), pyb::ssize_t(2)});
       auto r = a.mutable_unchecked<2>();
@@ -303,6 +311,8 @@ void bind_world_state(WorldClass& c) {
       const pyb::ssize_t na = static_cast<pyb::ssize_t>(r.above_mass.size());
       d["wall_above_mean"] = copy(r.wall_above_mean).reshape({na, nw, pyb::ssize_t(2)});
       d["above_mass"] = copy(r.above_mass);
+      const pyb::ssize_t nb = static_cast<pyb::ssize_t>(r.band_mean.size()) / 4;
+      d["band_mean"] = copy(r.band_mean).reshape({nb, pyb::ssize_t(4)});
       return d;
     })
     .def("get_state", [](const World& w) {

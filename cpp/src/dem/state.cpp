@@ -260,6 +260,21 @@ void World::visit_state(F& f) {
   f.optional_any("record_wall_above_mean", rec_.wall_above_mean);
   f.optional_any("record_above_mass", rec_.above_mass);
   f.optional_any("record_acc_above", rec_.acc_above);
+  // the measurement band (0.12.0; absent before: off)
+  std::vector<double> band(band_.begin(), band_.end());
+  f.optional_real("band", band, 4, std::numeric_limits<double>::quiet_NaN());
+  f.optional_any("record_band_mean", rec_.band_mean);
+  f.optional_any("record_acc_band", rec_.acc_band);
+  if (!saving) {
+    if (band.size() != 4) throw InputError("checkpoint: band must be four values");
+    if (std::isnan(band[0])) band_ = {band[0], 0, 0, 0};
+    else if (!(std::isfinite(band[1]) && std::isfinite(band[2]) && std::isfinite(band[3]) && band[1] > band[0] && band[3] > band[2]))
+      throw InputError("checkpoint: the measurement band is not a rectangle");
+    else band_ = {band[0], band[1], band[2], band[3]};
+    if (rec_.band_mean.size() % 4 != 0 || rec_.band_mean.size() / 4 > nr ||
+        (!rec_.acc_band.empty() && rec_.acc_band.size() != 5))
+      throw InputError("checkpoint: the measurement band's records do not match");
+  }
   if (!saving) {
     if (split.size() != 1 || std::isinf(split[0])) throw InputError("checkpoint: split_y must be one value");
     split_y_ = split[0];

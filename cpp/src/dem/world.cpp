@@ -93,6 +93,7 @@ void Record::clear() {
   step.clear(), time.clear(), kinetic.clear(), unbalanced.clear(), coordination.clear();
   wall.clear(), wall_mean.clear(), servo_stress.clear(), acc.clear();
   wall_above_mean.clear(), above_mass.clear(), acc_above.clear();
+  band_mean.clear(), acc_band.clear();
   acc_n = 0;
 }
 
@@ -208,6 +209,17 @@ void World::set_split(double y) {
   if (std::isinf(y)) throw InputError("split plane: y must be finite (NaN: off)");
   split_y_ = y;
   rec_.acc_above.clear();   // the running sums start at the next step
+}
+
+void World::set_band(double x0, double x1, double y0, double y1) {
+  if (std::isnan(x0)) {
+    band_ = {x0, 0, 0, 0};
+  } else {
+    if (!(std::isfinite(x0) && std::isfinite(x1) && std::isfinite(y0) && std::isfinite(y1) && x1 > x0 && y1 > y0))
+      throw InputError("measurement band: need finite x0 < x1 and y0 < y1 (x0 NaN: off)");
+    band_ = {x0, x1, y0, y1};
+  }
+  rec_.acc_band.clear();   // the running sums start at the next step
 }
 
 void World::set_wall_velocity(int wall, Vec2 velocity) {
@@ -696,6 +708,12 @@ void World::step(long long n) {
         if (rec_.acc_above.size() != 2 * walls_.size()) rec_.acc_above.assign(2 * walls_.size(), 0.0);
         for (size_t w = 0; w < walls_.size(); ++w)
           rec_.acc_above[2 * w] += walls_[w].force_above.x(), rec_.acc_above[2 * w + 1] += walls_[w].force_above.y();
+      }
+      if (!std::isnan(band_[0]) && step_ % std::max(1, rec_.every / 16) == 0) {
+        if (rec_.acc_band.size() != 5) rec_.acc_band.assign(5, 0.0);
+        const auto b = band_stress(band_[0], band_[1], band_[2], band_[3]);
+        for (int i = 0; i < 4; ++i) rec_.acc_band[i] += b[i];
+        rec_.acc_band[4] += 1;
       }
       ++rec_.acc_n;
       if (step_ % rec_.every == 0) take_sample();

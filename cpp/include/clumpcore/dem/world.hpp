@@ -7,6 +7,7 @@
 // threads. Units are SI; bodies have an out-of-plane thickness t (mass = rho·A·t).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -72,6 +73,9 @@ struct Record {
   // with a split plane (World::set_split): per sample the interval mean of each wall's force
   // from bodies above it (walls × 2) and the mass of those bodies at the sample; its running sums
   std::vector<double> wall_above_mean, above_mass, acc_above;
+  // with a measurement band (World::set_band): per sample the interval mean of its stress (4);
+  // its running sum and the number of evaluations in it (5)
+  std::vector<double> band_mean, acc_band;
   void clear();
 };
 
@@ -108,6 +112,17 @@ class World {
   /// NaN: off (the default; nothing is summed).
   void set_split(double y);
   double split() const { return split_y_; }
+  /// A measurement rectangle [x0, x1] × [y0, y1] (m) whose Love–Weber stress is recorded: the
+  /// mean of band_stress() over the record interval, sampled every max(1, record_every / 16)
+  /// steps (Record::band_mean, 4 per sample). x0 NaN: off (the default).
+  void set_band(double x0, double x1, double y0, double y1);
+  std::array<double, 4> band() const { return band_; }
+  /// The Love–Weber stress (Pa, tension positive; sxx, sxy, syx, syy with the first index the
+  /// force's) of the rectangle: each contact force times the part of its lever arm (body centre
+  /// to contact point) inside the rectangle, summed over both bodies of a pair and the body of a
+  /// wall contact, over the rectangle's area × thickness. For a rectangle holding whole bodies at
+  /// rest it is the stress the walls apply; for a band it is the mean traction of its planes.
+  std::array<double, 4> band_stress(double x0, double x1, double y0, double y1) const;
   /// One wall's velocity from now on (finite).
   void set_wall_velocity(int wall, Vec2 velocity);
   /// A servo's target stress (>= 0), whether it acts, and its speed limit (> 0); unset fields
@@ -219,6 +234,7 @@ class World {
   Vec2 lo_{0, 0}, hi_{0, 0};
   double skin_ = 0;
   double split_y_ = std::numeric_limits<double>::quiet_NaN();  // split plane (NaN: off)
+  std::array<double, 4> band_{std::numeric_limits<double>::quiet_NaN(), 0, 0, 0};  // x0 NaN: off
   CellGrid grid_;
 
   // pebble–pebble neighbour list (a < b, sorted) and its per-pair results
