@@ -24,7 +24,8 @@ import numpy as np
 
 from clumpcore.soils import PAPER_SOILS, SOIL_TABLE, is_discs
 
-MEASURES = ("phi_mob", "phi_split_peak", "phi_p", "psi_max", "phi_cs")
+MEASURES = ("phi_mob", "phi_split_peak", "phi_band_mob", "phi_band_peak", "phi_band_cs", "phi_p", "psi_max",
+            "phi_cs")
 R_RANGE, S_RANGE = (0.15, 0.62), (0.32, 0.72)
 
 

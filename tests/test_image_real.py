@@ -105,7 +105,8 @@ def test_a_label_in_two_pieces_keeps_the_largest_and_says_so():
     lab[disc(lab.shape, 90, 40, 8)] = 7
     gs = grains_from_labels(lab, "two", min_area=10)
     assert len(gs) == 1 and gs[0].area_px == int(disc(lab.shape, 30, 40, 15).sum())
-    assert any("split into 2 pieces" in r for _, _, r in gs.skipped)
+    # a note, not a skip: the grain is measured (the counts of grains and skips add up)
+    assert any("split into 2 pieces" in r for _, _, r in gs.notes) and not gs.skipped
 
 
 def test_colour_photos_are_refused_as_label_images_and_globs_pick_the_masks(tmp_path):
@@ -132,13 +133,14 @@ def test_real_masks_lose_their_cut_grains(grains_dir, name, kept, refused):
                               connectivity=4, edge_margin=1)
     assert len(gs) == kept
     assert len(old) - len(gs) == refused
-    # every kept grain has the 3 px of clearance from the frame on every side
+    # every kept grain has the 3 px of clearance from the frame on every side (its own pixels,
+    # the 1s; with its half of the band around them it comes up to 2 px nearer)
     mask = cv2.imread(str(path), cv2.IMREAD_UNCHANGED) == 1
     top, bottom, left, right = frame_widths(mask)
     h, w = mask.shape
     for g in gs:
         x0, y0, bw, bh = g.bbox
-        assert min(y0 - top, h - y0 - bh - bottom, x0 - left, w - x0 - bw - right) >= 3
+        assert min(y0 - top, h - y0 - bh - bottom, x0 - left, w - x0 - bw - right) >= 1
 
 
 def test_single_grain_image_arrays_are_accepted(tmp_path):
@@ -192,3 +194,94 @@ def test_label_bounding_boxes_from_row_runs_match_a_brute_force():
             bx, by, bw, bh = g.bbox
             assert box[0] <= bx and box[1] <= by and bx + bw <= box[2] and by + bh <= box[3]
     assert len(found) > 5 and len(refused) > 3
+
+
+def _centroid(o):
+    x, y = o[:, 0] - o[0, 0], o[:, 1] - o[0, 1]
+    c = x * np.roll(y, -1) - np.roll(x, -1) * y
+    a = c.sum() / 2
+    return np.array([((x + np.roll(x, -1)) * c).sum(), ((y + np.roll(y, -1)) * c).sum()]) / (6 * a) + o[0]
+
+
+def _matched(a, b, tol=2.0):
+    """Pairs (i, j) of grains of a and b whose area centroids lie within tol px."""
+    ca = np.array([_centroid(g.outline) for g in a])
+    cb = np.array([_centroid(g.outline) for g in b])
+    d = np.linalg.norm(ca[:, None] - cb[None], axis=2)
+    j = d.argmin(1)
+    ok = d[np.arange(len(ca)), j] < tol
+    return np.flatnonzero(ok), j[ok]
+
+
+def _area(o):
+    x, y = o[:, 0], o[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def test_sizes_from_a_0_1_2_mask_match_the_same_segmentations_polygons(grains_dir):
+    # the mask's 2s are the band between grains: each grain gets the half on its side, so its
+    # outline runs along the band's mid-line, where the GeoJSON of the same segmentation draws it
+    # (before 0.12.0 the grains lost the whole band: d 12.8 % small)
+    mask = cc.read_grains(grains_dir / "torrey_pines_mask.png")
+    poly = cc.read_grains(grains_dir / "torrey_pines_grains.geojson")
+    i, j = _matched(mask.grains, poly.grains)
+    assert len(i) > 0.95 * len(mask)
+    d_m = np.sqrt([_area(mask[k].outline) for k in i])
+    d_g = np.sqrt([_area(poly[k].outline) for k in j])
+    ratio = d_m / d_g
+    # what is left is a sub-pixel convention: the outline lies 0.26 px (median) outside the
+    # polygon, +1.1 % on d at these grains' median 38 px, under 1 % from 50 px up
+    assert abs(np.median(ratio) - 1) < 0.015
+    big = d_g * 2 / np.sqrt(np.pi) >= 50
+    assert big.sum() >= 30 and abs(np.median(ratio[big]) - 1) < 0.01
+    offset = (np.array([_area(mask[k].outline) for k in i]) - np.array([_area(poly[k].outline) for k in j])) / \
+        np.array([np.sum(np.linalg.norm(np.diff(np.vstack([poly[k].outline, poly[k].outline[:1]]), axis=0), axis=1))
+                  for k in j])
+    assert abs(np.median(offset)) < 0.4
+    # the grain's own pixels decide the edge rule: the same grains are kept as without the band
+    old = cc.grains_from_mask(cv2.imread(str(grains_dir / "torrey_pines_mask.png"), cv2.IMREAD_UNCHANGED) == 1,
+                              "m", 100, connectivity=4, frame=frame_widths(
+                                  cv2.imread(str(grains_dir / "torrey_pines_mask.png"), cv2.IMREAD_UNCHANGED) == 1))
+    assert [g.label for g in old] == [g.label for g in mask]
+
+
+@pytest.mark.parametrize("name", ["torrey_pines_beach_mask.png", "barton_creek_mask.png"])
+def test_split_merged_runs_on_real_framed_masks(grains_dir, name, capsys):
+    path = grains_dir / name
+    whole = cc.read_grains(path)
+    assert whole.merged, "the mask has flagged grains"
+    cut = cc.read_grains(path, split_merged=True)
+    pieces = [g for g in cut if g.parent]
+    assert pieces and not cut.merged
+    assert {g.parent for g in pieces} <= {g.label for g in whole.merged}
+    labels = [g.label for g in cut]
+    assert len(set(labels)) == len(labels)              # the pieces' labels collide with no grain's
+    # the pieces cover what their grain covered (the neck pixels go to one side or the other)
+    for m in whole.merged[:5]:
+        got = sum(g.area_px for g in cut if g.parent == m.label)
+        small = [r for _, lab, r in cut.skipped if f"of grain {m.label} " in r]
+        if not small:
+            assert got == pytest.approx(m.area_px, rel=0.02)
+    from clumpcore import cli
+    assert cli.main(["measure", str(path), "--split-merged"]) == 0
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_colour_photos_and_overlays_are_not_read_as_grains(tmp_path, grains_dir):
+    # a photo beside its mask in a folder: skipped, saying why; alone, refused; a two-colour
+    # RGB mask is still a mask
+    rng = np.random.default_rng(1)
+    photo = cv2.GaussianBlur(rng.integers(0, 255, (300, 400, 3)).astype(np.uint8), (9, 9), 3)
+    assert cv2.imwrite(str(tmp_path / "photo.png"), photo)
+    m = cv2.imread(str(grains_dir / "torrey_pines_mask.png"), cv2.IMREAD_UNCHANGED)
+    assert cv2.imwrite(str(tmp_path / "mask.png"), m)
+    gs = cc.read_grains(tmp_path)
+    assert {g.source.rsplit("/", 1)[-1] for g in gs} == {"mask.png"}
+    assert any(lab == -1 and "colour image" in r for _, lab, r in gs.skipped)
+    with pytest.raises(ValueError, match="colour image with .* colours"):
+        cc.read_grains(tmp_path / "photo.png")
+    two = np.zeros((120, 160, 3), np.uint8)
+    two[:] = (40, 200, 10)
+    two[disc((120, 160), 80, 60, 30)] = (250, 250, 250)
+    assert cv2.imwrite(str(tmp_path / "rgb_mask.png"), two)
+    assert len(cc.read_grains(tmp_path / "rgb_mask.png")) == 1

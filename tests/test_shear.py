@@ -545,6 +545,15 @@ def test_frictionless_side_walls_split_plane_normal_force(tmp_path):
     assert r.phi_mob is not None and r.phi_cs is not None and 0 < r.n_cs < 0.5
     # every measure is from the same curves: the mobilised friction lies under the peak
     assert r.phi_mob <= r.phi_split_peak + 1e-9
+    # the measurement band: clear of every side wall at any displacement, about the split; with
+    # smooth side walls its vertical stress is the split plane's (the weight of the band's upper
+    # half and the sample scatter of a 60-disc box apart: seen 8 %)
+    x0, x1, y0, y1 = (v * 1e-3 for v in r.extra["band_rect_mm"])
+    L = cfg.box[0]
+    assert x0 == pytest.approx((cfg.shear_fraction + cfg.band_margin) * L) and x1 == pytest.approx(0.9 * L)
+    assert y0 < ds.box.split < y1 and (y0 + y1) / 2 == pytest.approx(ds.box.split)
+    assert np.mean(c["N_band_N"]) == pytest.approx(np.mean(c["N_split_N"]), rel=0.15)
+    assert r.phi_band_mob <= r.phi_band_peak + 1e-9 and 5 < r.phi_band_mob < 60
 
 
 def test_peak_rule_ignores_a_late_spike():

@@ -303,3 +303,23 @@ def test_study_runs_only_the_soils_asked_for_and_keeps_the_plan(small_library, t
     from clumpcore.cli import main
     assert main(["study", "paper", "--out", out, "--status", "--only", "GB"]) == 2
     assert "--only" in capsys.readouterr().err
+
+
+def test_study_on_two_local_workers_equals_a_serial_run(tmp_path, capsys):
+    # two spawned processes, one thread each: the same rows as one test after another (a test's
+    # result does not depend on its thread count), and the command line takes --workers
+    kw = dict(scale=0.1, seeds=2, soils=["GB"], overrides=FAST, progress=False, figures=False)
+    serial = study.run_study(str(tmp_path / "serial"), **kw)
+    pooled = study.run_study(str(tmp_path / "pooled"), workers=2, **kw)
+    keys = ("soil", "seed", "status", "N", "n", "phi_p", "psi_p", "phi_mob", "phi_band_mob", "phi_cs")
+    assert pooled["tests_done"] == 2
+    assert [{k: r.get(k) for k in keys} for r in pooled["rows"]] == [{k: r.get(k) for k in keys} for r in serial["rows"]]
+    assert all(r.get("phi_band_mob") is not None for r in pooled["rows"])
+    with open(tmp_path / "pooled" / "tests" / "GB_seed1" / "results.json") as f:
+        assert json.load(f)["phi_band_mob"] == pooled["rows"][1]["phi_band_mob"]
+    with pytest.raises(ValueError, match="workers"):
+        study.run_study(str(tmp_path / "bad"), workers=0, **kw)
+    from clumpcore import cli
+    rc = cli.main(["study", "paper", "--out", str(tmp_path / "c"), "--soils", "GB", "--seeds", "1",
+                   "--workers", "2", "--scheduler", "tcp://127.0.0.1:9"])
+    assert rc == 2 and "--workers" in capsys.readouterr().err

@@ -219,7 +219,8 @@ class World(_core.World):
         """Recorder samples (set ``record_every`` first): step, time, kinetic,
         unbalanced, coordination, wall_force (k × walls × 2), wall_moved (k × walls × 2),
         servo_stress (k × servos); with a split plane (``set_split``) also
-        wall_force_above_mean (k × walls × 2: the part from bodies above it) and above_mass (k)."""
+        wall_force_above_mean (k × walls × 2: the part from bodies above it) and above_mass (k);
+        with a measurement band (``set_band``) band_mean (k × 4: sxx, sxy, syx, syy in Pa)."""
         r = self.record()
         w = r["wall"]
         out = {"step": r["step"], "time": r["time"], "kinetic": r["kinetic"],
@@ -228,6 +229,8 @@ class World(_core.World):
                "wall_force_mean": r["wall_mean"], "servo_stress": r["servo_stress"]}
         if len(r["above_mass"]) == len(r["step"]) and len(r["step"]):
             out["wall_force_above_mean"], out["above_mass"] = r["wall_above_mean"], r["above_mass"]
+        if len(r["band_mean"]) == len(r["step"]) and len(r["step"]):
+            out["band_mean"] = r["band_mean"]
         return out
 
     def save_checkpoint(self, path, attrs: dict | None = None, arrays: dict | None = None) -> None:

@@ -92,6 +92,8 @@ def read_inputs(a, what: str):
                      split_merged=getattr(a, "split_merged", False), edge_margin=a.edge_margin, pattern=a.glob)
     for src, lab, why in gs.skipped:
         print(f"skipped {os.path.basename(src)}{'' if lab < 0 else f'#{lab}'}: {why}", file=sys.stderr)
+    for src, lab, why in gs.notes:
+        print(f"note {os.path.basename(src)}#{lab} (measured): {why}", file=sys.stderr)
     for g in gs.merged:
         print(f"flagged {g.key}: looks like {g.lobes} touching grains joined by a narrow neck "
               "(measured as one; --split-merged cuts such grains apart)", file=sys.stderr)

@@ -59,7 +59,7 @@ def cmd_measure(a) -> int:
     R = np.array([m.R for m in good])
     S = np.array([m.S for m in good])
     defined = R[np.isfinite(R)]
-    summary = {"grains": len(good), "skipped": len(gs.skipped), "failed": len(errors),
+    summary = {"grains": len(good), "skipped": len(gs.skipped), "notes": len(gs.notes), "failed": len(errors),
                "R_mean": float(defined.mean()) if len(defined) else None,
                "R_std": float(defined.std()) if len(defined) else None,
                "R_undefined": int(np.isnan(R).sum()),

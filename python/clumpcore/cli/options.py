@@ -212,6 +212,8 @@ class StudyRun:
     only: list | None = setting(None, "run (or continue) only these soils' tests this time; the plan, summary and "
                                 "report still cover every soil of the study", type=str, nargs="+",
                                 choices=tuple(PRESETS), none="every soil")
+    workers: int = setting(1, "tests run at once here, each on one thread (the core count keeps every core "
+                           "busy; the results do not depend on it)", range=">= 1")
     scheduler: str | None = setting(None, "run the tests as tasks on a Dask distributed cluster (e.g. "
                                     "tcp://host:8786; the study folder on a file system the workers share)",
                                     type=str, metavar="ADDRESS", none="one test after another here")

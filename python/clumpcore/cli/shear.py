@@ -71,10 +71,13 @@ def cmd_study(a) -> int:
         raise ValueError("--report-only works on an existing study: add --resume")
     if a.resume and not os.path.exists(os.path.join(a.out, "plan.json")):
         raise ValueError(f"{a.out}: no study here (no plan.json) to resume or report on")
+    if a.workers > 1 and a.scheduler:
+        raise ValueError("--workers runs the tests here, --scheduler on a cluster: give one of them")
     check_output_dir(a.out, "--out")
     with dask_executor(a.scheduler, a.scheduler_timeout, "running the tests") as executor:
         s = run_study(a.out, scale=a.scale, seeds=a.seeds, soils=a.soils, library=a.library, resume=a.resume,
-                      overrides=over, run_tests=not a.report_only, only=a.only, executor=executor)
+                      overrides=over, run_tests=not a.report_only, only=a.only, executor=executor,
+                      workers=a.workers)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
                       "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
                                     for q in ("phi_mob", "phi_p", "psi_max", "n")} for k, v in s["soils"].items()}}))

@@ -20,6 +20,7 @@ class Grain:
     bbox: tuple = (0, 0, 0, 0)          # (x0, y0, width, height) in pixels
     area_px: float = 0.0                # pixel count (images) or polygon area (GeoJSON)
     lobes: int = 1                      # > 1: likely that many touching grains merged into one
+    parent: int = 0                     # a piece of a merged grain cut apart: that grain's label
 
     @property
     def key(self) -> str:
@@ -32,6 +33,7 @@ class GrainSet:
 
     grains: list = field(default_factory=list)
     skipped: list = field(default_factory=list)   # (source, label, reason)
+    notes: list = field(default_factory=list)     # (source, label, note) of grains read all the same
 
     def __iter__(self):
         return iter(self.grains)
@@ -45,6 +47,7 @@ class GrainSet:
     def extend(self, other: "GrainSet"):
         self.grains.extend(other.grains)
         self.skipped.extend(other.skipped)
+        self.notes.extend(other.notes)
 
     @property
     def merged(self) -> list:

@@ -21,7 +21,7 @@ def grains_from_labels(labels: np.ndarray, source: str = "", min_area: float = 1
                        edge_margin: int = EDGE_MARGIN) -> GrainSet:
     """Grains of a label image (each nonzero value one grain), each cut from its own bounding
     box: the cost is that of the grains' pixels, not labels x image. A label in several pieces
-    keeps its largest (the others are listed as skipped)."""
+    keeps its largest (a note in ``GrainSet.notes`` says so: the grain is read all the same)."""
     lab = np.asarray(labels)
     if lab.ndim != 2 or lab.size == 0:
         raise ValueError(f"{source or 'labels'}: label image must be a non-empty 2-D array, got shape {lab.shape}")
@@ -67,5 +67,5 @@ def grains_from_labels(labels: np.ndarray, source: str = "", min_area: float = 1
         out.grains.extend(part.grains[:1])
         out.skipped.extend((s, val, r) for s, _, r in part.skipped)
         if len(part.grains) > 1:
-            out.skipped.append((source, val, f"label split into {len(part.grains)} pieces; largest kept"))
+            out.notes.append((source, val, f"label split into {len(part.grains)} pieces; largest kept"))
     return out

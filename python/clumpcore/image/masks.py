@@ -168,10 +168,34 @@ def edge_reason(bbox, shape, margin: int, frame=(0, 0, 0, 0)):
     return (f"{near} px from {where} (edge_margin {margin} px): likely cut by it")
 
 
+def share_band(lab: np.ndarray, band: np.ndarray, frame=(0, 0, 0, 0)) -> np.ndarray:
+    """The label image ``lab`` (0 background) grown into the boundary ``band`` (true pixels; a
+    0/1/2 mask's 2s): each band pixel goes to its nearest pixel outside the band, a grain's or the
+    background's, so the band is cut along its mid-line and every grain gets the half of it on its
+    side (the outline the segmentation drew runs there). Band pixels in the ``frame`` stay background."""
+    band = np.asarray(band, bool).copy()
+    h, w = band.shape
+    t, b, l, r = frame
+    outside = np.zeros_like(band)
+    outside[:t], outside[h - b:], outside[:, :l], outside[:, w - r:] = True, True, True, True
+    band &= ~outside
+    if not band.any():
+        return lab
+    # the nearest non-band pixel of every pixel: OpenCV numbers the zero pixels of its input in
+    # raster order (DIST_LABEL_PIXEL), so the owner of zero pixel i is lab.flat[zeros[i - 1]]
+    _, nearest = cv2.distanceTransformWithLabels(band.astype(np.uint8), cv2.DIST_L2, 5,
+                                                 labelType=cv2.DIST_LABEL_PIXEL)
+    zeros = np.flatnonzero(~band.ravel())
+    owner = lab.ravel()[zeros]
+    out = lab.copy()
+    out[band] = owner[nearest[band] - 1]
+    return out
+
+
 def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
                      connectivity: int = 8, tolerance: float = 0.0,
                      max_hole_px: float = 4, split_merged: bool = False,
-                     edge_margin: int = EDGE_MARGIN, frame=(0, 0, 0, 0)) -> GrainSet:
+                     edge_margin: int = EDGE_MARGIN, frame=(0, 0, 0, 0), band=None) -> GrainSet:
     """Split a boolean foreground mask into grains (connected components).
 
     Components with less than ``edge_margin`` pixels of clearance from the image edge (or from
@@ -181,13 +205,20 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
     to within that many pixels.
     A component made of lobes joined by narrow necks (see ``NECK``), the look of touching grains
     thresholded together, gets ``Grain.lobes`` > 1 (listed by ``GrainSet.merged``); with
-    ``split_merged`` it is cut into its lobes by a distance-transform watershed instead.
+    ``split_merged`` it is cut into its lobes by a distance-transform watershed instead (the
+    pieces get labels after the mask's last component, ``Grain.parent`` the one they came from).
+    ``band`` (a 0/1/2 mask's boundary pixels): each grain also gets its half of the band (see
+    ``share_band``); the edge and size checks stay on the grain pixels themselves.
     """
     fg = binary(fg, source)
     check_min_area(min_area)
     edge_margin = check_edge_margin(edge_margin)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=connectivity)
+    if band is not None:
+        lab = share_band(lab, band, frame)
+    H, W = fg.shape
     out = GrainSet()
+    next_label = n
     for k in range(1, n):
         x0, y0, bw, bh, area = (int(v) for v in stats[k])
         why = edge_reason((x0, y0, bw, bh), fg.shape, edge_margin, frame)
@@ -197,7 +228,20 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
         if area < min_area:
             out.skipped.append((source, k, f"too small: {area} px < min_area {min_area:g} px"))
             continue
-        crop = np.ascontiguousarray(lab[y0:y0 + bh, x0:x0 + bw] == k, dtype=np.uint8)
+        if band is not None:
+            # the grain with its half of the band: a box grown by the band's reach (its pixels
+            # lie nearer this grain than anything else, so within the band's width of it)
+            g = 8
+            x0, y0 = max(0, x0 - g), max(0, y0 - g)
+            bw, bh = min(W, x0 + bw + 2 * g) - x0, min(H, y0 + bh + 2 * g) - y0
+            crop = np.ascontiguousarray(lab[y0:y0 + bh, x0:x0 + bw] == k, dtype=np.uint8)
+            area = int(crop.sum())
+            ys, xs = np.nonzero(crop)
+            x0, y0 = x0 + int(xs.min()), y0 + int(ys.min())
+            crop = np.ascontiguousarray(crop[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
+            bh, bw = crop.shape
+        else:
+            crop = np.ascontiguousarray(lab[y0:y0 + bh, x0:x0 + bw] == k, dtype=np.uint8)
         if _core.count_loops(crop) > 1:
             holes = hole_pixels(crop)
             if holes.sum() > max_hole_px:
@@ -209,18 +253,19 @@ def grains_from_mask(fg: np.ndarray, source: str = "", min_area: float = 100,
         if split_merged and lobes > 1:
             for i, piece in enumerate(split_lobes(crop, markers, dt)):
                 a = int(piece.sum())
-                lab = k * 1000 + i + 1
+                label, next_label = next_label, next_label + 1
                 if a < min_area:
-                    out.skipped.append((source, lab, f"lobe {i + 1} of grain {k} too small after the split: {a} px"))
+                    out.skipped.append((source, label, f"lobe {i + 1} of grain {k} too small after the split: {a} px"))
                     continue
                 ys, xs = np.nonzero(piece)
                 piece = np.ascontiguousarray(piece[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
                 if _core.count_loops(piece) > 1:
-                    out.skipped.append((source, lab, f"lobe {i + 1} of grain {k} is not one piece after the split"))
+                    out.skipped.append((source, label, f"lobe {i + 1} of grain {k} is not one piece after the split"))
                     continue
                 poly = _core.trace_outline(piece, tolerance) + np.array([x0 + xs.min(), y0 + ys.min()], float)
-                out.grains.append(Grain(poly, source, lab, (x0 + int(xs.min()), y0 + int(ys.min()),
-                                                            int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1), float(a)))
+                out.grains.append(Grain(poly, source, label, (x0 + int(xs.min()), y0 + int(ys.min()),
+                                                              int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1), float(a),
+                                        parent=k))
             continue
         poly = _core.trace_outline(crop, tolerance) + np.array([x0, y0], float)
         out.grains.append(Grain(poly, source, k, (x0, y0, bw, bh), float(area), lobes=lobes))

@@ -37,6 +37,14 @@ def _grains_of_image(img: np.ndarray, path: str, kind: str, min_area: float, tol
                          "channel; with a folder of photos and masks, choose the masks with --glob)")
     if img.dtype == bool:
         img = img.astype(np.uint8)
+    if kind == "auto" and img.ndim == 3 and img.shape[2] >= 3 and not (
+            np.array_equal(img[:, :, 0], img[:, :, 1]) and np.array_equal(img[:, :, 0], img[:, :, 2])):
+        # a colour image is a mask only when it holds two colours (a grain colour on a background)
+        colours = np.unique(img[:, :, :3].reshape(-1, 3), axis=0)
+        if len(colours) != 2:
+            raise ValueError(f"{path}: a colour image with {len(colours)} colours (a photo or an overlay), not a "
+                             "mask: give a two-level mask, a 0/1/2 mask or a label image (with a folder of photos "
+                             "and masks, choose the masks with --glob)")
     gray = to_gray(img, path)
     if kind == "auto":
         if gray.dtype == np.uint8:
@@ -47,9 +55,10 @@ def _grains_of_image(img: np.ndarray, path: str, kind: str, min_area: float, tol
     if kind == "mask012":
         # segmentation masks: 0 background, 1 grain, 2 boundary line between touching grains,
         # often inside a frame of 0/2 along the edge: the clearance counts from the frame
+        # each grain's outline is the mid-line of the band around it: the 2s are shared out
         fg = gray == 1
         return grains_from_mask(fg, path, min_area, connectivity=4, tolerance=tolerance, split_merged=split,
-                                edge_margin=edge_margin, frame=frame_widths(fg))
+                                edge_margin=edge_margin, frame=frame_widths(fg), band=gray == 2)
     if kind == "labels":
         if gray.dtype.kind not in "iu":
             raise ValueError(f"{path}: a label image holds integers, got {gray.dtype} pixels")

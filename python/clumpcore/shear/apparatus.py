@@ -78,6 +78,21 @@ def add_cap(world, box: ShearBox, y: float, sigma: float, alpha: float = 0.5, vm
     box.servo = world.add_servo([box.cap], (0.0, -1.0), sigma, box.length, alpha, vmax, ki)
 
 
+def measurement_band(box: ShearBox, cfg, d50: float, cap_y: float) -> tuple:
+    """(x0, x1, y0, y1) of the measurement band (m): ``cfg.band_height_d50`` × d50 high centred
+    on the split (at most half the specimen's height), and from ``cfg.band_margin`` × L beyond the
+    lower half's left wall at the end of the shear to the same margin short of the upper half's
+    right wall, so no side wall is in it at any displacement."""
+    L = box.length
+    x0 = (cfg.shear_fraction + cfg.band_margin) * L
+    x1 = (1.0 - cfg.band_margin) * L
+    if not x1 - x0 >= 0.1 * L:
+        raise _core.InputError(f"measurement band: band_margin {cfg.band_margin:g} and shear_fraction "
+                               f"{cfg.shear_fraction:g} leave less than a tenth of the box length for it")
+    half = 0.5 * min(cfg.band_height_d50 * d50, 0.5 * (cap_y - 0.0))
+    return x0, x1, box.split - half, box.split + half
+
+
 def escaped(positions: np.ndarray, box: ShearBox, ux: float, y_cap: float) -> np.ndarray:
     """Indices of bodies whose centre of mass is outside the box: below the split outside the
     lower half (shifted by ``ux``), above it outside the upper half, under the bottom or over

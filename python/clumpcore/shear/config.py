@@ -99,6 +99,11 @@ class ShearConfig:
                                          "jam is not a peak)", range="(0, 1]")
     mob_window: tuple = setting((0.01, 0.05), "displacement window of the mobilised friction on the split plane, "
                                 "x the box length", range="[0, 1]", length=2, metavar=("FROM", "TO"))
+    band_height_d50: float = setting(4.0, "height of the measurement band centred on the split (its Love-Weber "
+                                     "stress gives phi_band_*), x d50 (at most half the box height)", unit="d50",
+                                     range="> 0")
+    band_margin: float = setting(0.1, "the measurement band keeps this x the box length from every side wall, "
+                                 "the lower half's included at the end of the shear", range="[0, 0.45)")
     cs_fraction: float = setting(0.2, "the critical-state values are means over this last fraction of the shear",
                                  range="(0, 1]")
     checkpoints: int = setting(10, "checkpoints during the shear", range=">= 1")
@@ -125,6 +130,10 @@ class ShearConfig:
                 raise ValueError(f"sigma_kpa = {self.sigma_kpa:g} kPa is more than 1 % of the contact {name} "
                                  f"({e:g} Pa): the grains would overlap by more than 1 %; raise {name} or lower "
                                  f"sigma_kpa (at most {0.01 * e / 1e3:g} kPa)")
+        if 1.0 - 2.0 * self.band_margin - self.shear_fraction < 0.1:
+            raise ValueError(f"band_margin {self.band_margin:g} (each side) and shear_fraction {self.shear_fraction:g} "
+                             f"leave less than a tenth of the box length for the measurement band: "
+                             f"need 2 x band_margin + shear_fraction <= 0.9")
         if not self.mob_window[0] < self.mob_window[1]:
             raise ValueError(f"mob_window (displacement window of the mobilised friction) must run from a smaller "
                              f"to a larger displacement, got {self.mob_window}")
@@ -182,6 +191,11 @@ class ShearResult:
     phi_cs: float | None = None              # atan(mean T_split / N_split over the last cs_fraction)
     n_cs: float | None = None                # mean porosity there
     dilation_cs: float | None = None         # mean duy/dux there (about 0 at the critical state)
+    # in the measurement band (the Love-Weber stress of a band about the split, clear of the side
+    # walls; None for a test recorded before 0.12.0): -sxy / -syy, the soil's stress ratio where it shears
+    phi_band_peak: float | None = None       # atan(peak of the smoothed ratio) within the peak range
+    phi_band_mob: float | None = None        # atan(mean ratio over mob_window)
+    phi_band_cs: float | None = None         # atan(mean ratio over the last cs_fraction)
     peak_rule: str = ""
 
     def summary(self) -> dict:

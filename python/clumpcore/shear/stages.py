@@ -13,7 +13,7 @@ from tqdm.auto import tqdm
 from .. import dem
 from ..plots import plot_shear_box
 from .analysis import peak, strength
-from .apparatus import add_cap, build_box, escaped, porosity
+from .apparatus import add_cap, build_box, escaped, measurement_band, porosity
 from .config import GRAVITY, ShearResult, shear_velocity
 
 __all__ = ["Stages"]
@@ -269,13 +269,15 @@ class Stages:
             total = every * math.ceil(total / every)
             w.clear_record()
             w.set_split(box.split)       # wall forces attributed to the half their body is in
+            rect = measurement_band(box, c, self.info["d50_mm"] * 1e-3, float(w.wall_points()[box.cap, 1]))
+            w.set_band(*rect)            # the Love-Weber stress about the split, clear of the walls
             w.record_every = every
             moved = w.wall_moved()
             self.info.update(velocity=v, dt=dt, shear_steps_total=total, record_every=every,
                              shear_start_step=int(w.steps_done),
                              ux0=float(moved[box.bottom, 0]), uy0=float(moved[box.cap, 1]),
                              cap_y0=float(w.wall_points()[box.cap, 1]), wall_s_shear=0.0,
-                             band_mark=None)
+                             band_mark=None, band_rect_mm=[v * 1e3 for v in rect])
             self.stage = "shearing"
         total, every = self.info["shear_steps_total"], self.info["record_every"]
         start = self.info["shear_start_step"]
@@ -407,6 +409,17 @@ class Stages:
                               tuple(f * box.length for f in c.mob_window), c.cs_fraction)
         except ValueError:
             pk_split = None
+        # the measurement band: -sxy / -syy of the Love-Weber stress about the split (0.12.0)
+        sb = None
+        bm = h.get("band_mean")
+        if bm is not None and len(bm) == len(ux):
+            T_band, N_band = -bm[:, 1] * box.length * t, -bm[:, 3] * box.length * t
+            self.curves.update(T_band_N=T_band, N_band_N=N_band)
+            try:
+                sb = strength(ux, uy, T_band, N_band, n_curve, win, reach,
+                              tuple(f * box.length for f in c.mob_window), c.cs_fraction)
+            except ValueError:
+                sb = None
         # shear band from the horizontal displacement profile over the last interval
         band = float("nan")
         if final and getattr(self, "_band_pos", None) is not None:
@@ -427,11 +440,14 @@ class Stages:
             phi_split_peak=st.phi_split_peak if st else None, phi_mob=st.phi_mob if st else None,
             psi_max=st.psi_max if st else None, phi_cs=st.phi_cs if st else None,
             n_cs=st.n_cs if st else None, dilation_cs=st.dilation_cs if st else None,
+            phi_band_peak=sb.phi_split_peak if sb else None, phi_band_mob=sb.phi_mob if sb else None,
+            phi_band_cs=sb.phi_cs if sb else None,
             peak_rule=(f"maximum of the ratio smoothed over {pk.window * 1e3:.3g} mm (a centred moving average) "
                        f"for ux <= {reach * 1e3:.3g} mm ({c.peak_range_fraction:g} x the box length)"),
             extra={"phi_p_split_plane": pk_split.phi_p if pk_split else None,
                    "phi_p_box_walls": peak(ux, uy, T_box, P, win, start=0.0, end=reach).phi_p,
                    "split_attribution": attribution,
+                   "band_rect_mm": self.info.get("band_rect_mm"),
                    "mob_window_mm": [f * box.length * 1e3 for f in c.mob_window],
                    "cs_window_mm": [v_ * 1e3 for v_ in st.cs_window] if st else None,
                    "inertial_band": (v / band * d50 * math.sqrt(c.density / sigma_mean)) if band > 0 else None,

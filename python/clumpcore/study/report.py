@@ -19,7 +19,7 @@ __all__ = ["summarize", "write_summary", "trends", "write_report", "STRENGTH_MEA
 # the soil's strength: the mobilised friction on the split plane (ShearResult.phi_mob), read over a
 # fixed displacement window, so neither the side walls' share nor a single peak sample decides it
 STRENGTH_MEASURE = "phi_mob"
-MEASURES = ("phi_mob", "phi_split_peak", "psi_max", "phi_cs", "n_cs")
+MEASURES = ("phi_mob", "phi_split_peak", "phi_band_mob", "phi_band_peak", "phi_band_cs", "psi_max", "phi_cs", "n_cs")
 
 
 def _stats(vals) -> dict:

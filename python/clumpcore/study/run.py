@@ -52,15 +52,18 @@ def _drawn_stats(spec) -> dict:
             "D50_drawn": float(spec.d[order][np.searchsorted(v, 0.5 * v[-1])])}
 
 
-def _run_one(cfg: ShearConfig | None, d: str, library_path: str | None) -> dict:
+def _run_one(cfg: ShearConfig | None, d: str, library_path: str | None, threads: int | None = None) -> dict:
     """One test of a study in its folder (started, or continued from its checkpoints): a task
-    that runs where it is sent (this process, or a Dask worker sharing the file system).
-    Returns {"results": ...} or {"error": ..., "traceback": ...}."""
+    that runs where it is sent (this process, a local worker process, or a Dask worker sharing the
+    file system); ``threads``: its thread count (None: the test's own). Returns {"results": ...}
+    or {"error": ..., "traceback": ...}."""
     os.makedirs(d, exist_ok=True)
     try:
         if os.path.isdir(os.path.join(d, "checkpoints")) and os.listdir(os.path.join(d, "checkpoints")):
-            run_test(None, out=d, resume=True, progress=False)
+            run_test(None, out=d, resume=True, progress=False, threads=threads)
         else:
+            if threads is not None:
+                cfg = replace(cfg, threads=threads)
             run_test(cfg, out=d, library=library_path, progress=False)
         with open(os.path.join(d, "results.json")) as f:
             return {"results": json.load(f)}
@@ -86,7 +89,7 @@ def soil_scale(soil: str, scale: float, overrides: dict, lib, grow: float = 2.0)
 
 def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
               resume: bool = False, progress: bool | None = None, overrides: dict | None = None,
-              figures: bool = True, run_tests: bool = True, only=None, executor=None) -> dict:
+              figures: bool = True, run_tests: bool = True, only=None, executor=None, workers: int = 1) -> dict:
     """Run the paper's soils (dense: friction 0 to consolidate, 0.5 to shear; 100 kPa), every
     soil for seed 0 first, then seed 1, ..., so a partial study already covers every soil.
 
@@ -97,7 +100,9 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
     refused. ``run_tests=False`` (with ``resume``) runs nothing: the summary, figures and report
     of the tests finished so far, the others listed as not run. ``only``: soils of the plan whose
     tests this run may start or continue (the cheap ones first, say); the plan, summary, figures
-    and report still cover every soil, the others' unfinished tests listed as not run. A test that fails (a named SimulationError or ValueError) is recorded with its
+    and report still cover every soil, the others' unfinished tests listed as not run. ``workers``
+    (without an ``executor``): tests run at once in that many local processes, each on one thread
+    (same results: a test's result does not depend on its thread count). A test that fails (a named SimulationError or ValueError) is recorded with its
     reason and the study goes on; a resumed study retries it. Returns the summary."""
     soils = list(PAPER_SOILS if soils is None else soils)
     for s in soils:
@@ -122,6 +127,8 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
             raise ValueError(f"only: {', '.join(sorted(set(only) - set(soils))) or 'no soil'} given; "
                              f"choose among the study's soils ({', '.join(soils)})")
     ShearConfig(scale=scale, **overrides)            # every setting checked before anything runs
+    if int(workers) < 1 or (int(workers) > 1 and executor is not None):
+        raise ValueError(f"workers must be >= 1 and, above 1, come without an executor; got {workers}")
     os.makedirs(out, exist_ok=True)
     plan_path = os.path.join(out, "plan.json")
     if resume and not run_tests and not os.path.exists(plan_path):
@@ -192,6 +199,16 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
             write_summary(out, summarize(_ordered(rows, jobs), plan))
 
         lib_path = None if lib is None else os.path.abspath(lib.path)
+        threads = None
+        if executor is None and int(workers) > 1 and len(pending) > 1:
+            # local worker processes (spawned: a forked OpenMP runtime can hang), one thread each
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+            executor = own_pool = ProcessPoolExecutor(min(int(workers), len(pending)),
+                                                      mp_context=multiprocessing.get_context("spawn"))
+            threads = 1
+        else:
+            own_pool = None
         if executor is None:
             for i, soil, seed, cfg, d, drawn in pending:
                 _say(progress, f"[{i + 1}/{len(jobs)}] {soil} seed {seed} (scale {scales[soil]:g})")
@@ -200,15 +217,19 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
             # every test a task, run where the executor sends it (a Dask cluster: each worker
             # writes into the test's folder, so the folders must be on a shared file system)
             _say(progress, f"{len(pending)} tests sent to the executor")
-            futs = {executor.submit(_run_one, cfg, os.path.abspath(d), None if is_discs(soil) else lib_path):
-                    (soil, seed, d, drawn) for _, soil, seed, cfg, d, drawn in pending}
-            for f in as_completed(futs):
-                soil, seed, d, drawn = futs[f]
-                try:
-                    got = f.result()
-                except Exception as e:          # the task itself was lost (a worker died)
-                    got = {"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
-                record(soil, seed, d, drawn, got)
+            try:
+                futs = {executor.submit(_run_one, cfg, os.path.abspath(d), None if is_discs(soil) else lib_path,
+                                        threads): (soil, seed, d, drawn) for _, soil, seed, cfg, d, drawn in pending}
+                for f in as_completed(futs):
+                    soil, seed, d, drawn = futs[f]
+                    try:
+                        got = f.result()
+                    except Exception as e:          # the task itself was lost (a worker died)
+                        got = {"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
+                    record(soil, seed, d, drawn, got)
+            finally:
+                if own_pool is not None:
+                    own_pool.shutdown(cancel_futures=True)
         rows = _ordered(rows, jobs)
         summary = summarize(rows, plan)
         summary["study_wall_s_this_run"] = time.time() - t0
