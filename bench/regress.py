@@ -26,7 +26,9 @@ the two alternate, --rounds times), or, without --against, the newest stored run
 bench/history/ (this version's baseline, else the newest older version's; marked "stored": an
 earlier run on possibly another machine state).
 Ratios are current / reference (time: > 1 is slower; rates: < 1 is slower). The exit status is
-1 when an accuracy figure is outside its tolerance (never on time: machines are noisy).
+1 when an accuracy figure is outside its tolerance, an item cannot run, or (with --against only:
+both builds timed alternately in one invocation, so the machine's state cancels) a stable item
+is more than --fail-slower (1.3) times slower; never on time against a stored run.
 """
 from __future__ import annotations
 
@@ -298,7 +300,13 @@ def _stat(v):
     return med, float((v.max() - v.min()) / med) if med and len(v) > 1 else 0.0
 
 
-def compare(cur: dict, ref: dict | None) -> tuple[list, list]:
+STABLE_SPREAD = 0.3   # an item whose repeats spread more than this (max - min over the median) is not timed for the guard
+
+
+def compare(cur: dict, ref: dict | None, slower: float | None = None) -> tuple[list, list]:
+    """Rows of the table and the failures: accuracy outside its tolerance, an item the current
+    build cannot run, and, with ``slower`` (a reference run in the same invocation), a stable
+    item (repeats within STABLE_SPREAD in both builds) more than ``slower`` x slower."""
     rows, failures = [], []
     # an item the current build cannot run is a failure, not a row to read past
     failures += [f"{name}: {item['error']}" for name, item in cur["items"].items() if "error" in item]
@@ -312,8 +320,13 @@ def compare(cur: dict, ref: dict | None) -> tuple[list, list]:
         if "error" in r_item or key not in r_item:
             rmed, ratio = None, None
         else:
-            rmed, _ = _stat(r_item[key])
+            rmed, rspread = _stat(r_item[key])
             ratio = med / rmed
+            if slower and spread <= STABLE_SPREAD and rspread <= STABLE_SPREAD:
+                factor = ratio if key == "time_s" else 1.0 / ratio
+                if factor > slower:
+                    failures.append(f"{name}: {factor:.2f}x slower than the reference (limit {slower:g}x; "
+                                    f"{key} {med:.4g} against {rmed:.4g})")
         rows.append((name, key, f"{med:.4g} {item.get('unit', '')}", f"±{spread * 50:.0f} %",
                      f"{rmed:.4g}" if rmed is not None else "n/a",
                      f"{ratio:.2f}" if ratio is not None else "n/a"))
@@ -430,6 +443,9 @@ def main() -> int:
                          "for RESULTS.md")
     ap.add_argument("--history", action="store_true",
                     help="run nothing: regenerate the tables of every stored run in bench/RESULTS.md")
+    ap.add_argument("--fail-slower", type=float, default=1.3,
+                    help="with --against: fail when a stable item is more than this many times slower than the "
+                         "reference built and run in the same invocation (0: never; default 1.3)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.history:
@@ -472,11 +488,12 @@ def main() -> int:
             how = f"stored {path.name}, an earlier run"
         else:
             how = "no reference stored"
-    rows, failures = compare(cur, ref)
+    rows, failures = compare(cur, ref, a.fail_slower if (ref_runs and a.fail_slower > 0) else None)
     text = table(rows, cur, ref, how)
     print(text)
     if failures:
-        print("\naccuracy outside tolerance:\n  " + "\n  ".join(failures))
+        print("\nfailures (accuracy outside tolerance, an item that cannot run, a stable item too slow):\n  "
+              + "\n  ".join(failures))
     out = {"current": cur, "reference": ref, "how": how, "failures": failures,
            "suite_s": time.perf_counter() - t0}
     if not a.markdown:

@@ -403,6 +403,10 @@ class World:
         ...
     def add_wall(self, a: tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex], b: tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex], velocity: tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex] = (0.0, 0.0)) -> int:
         ...
+    def band_stress(self, x0: typing.SupportsFloat | typing.SupportsIndex, x1: typing.SupportsFloat | typing.SupportsIndex, y0: typing.SupportsFloat | typing.SupportsIndex, y1: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[list[float], "FixedSize(4)"]:
+        """
+        The Love-Weber stress (Pa, tension positive: sxx, sxy, syx, syy, the first index the force's) of a rectangle now: each contact force times the part of its lever arm (body centre to contact point) inside it, over its area x thickness.
+        """
     def clear_record(self) -> None:
         ...
     def contacts(self) -> int:
@@ -429,6 +433,10 @@ class World:
         ...
     def servo_stress(self) -> list[float]:
         ...
+    def set_band(self, x0: typing.SupportsFloat | typing.SupportsIndex, x1: typing.SupportsFloat | typing.SupportsIndex, y0: typing.SupportsFloat | typing.SupportsIndex, y1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        A measurement rectangle (m; x0 NaN: off) whose Love-Weber stress is recorded as interval means (record()['band_mean']: sxx, sxy, syx, syy in Pa, tension positive; the first index the force's).
+        """
     def set_domain(self, lo: tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex], hi: tuple[typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex]) -> None:
         ...
     def set_material(self, kind: str, material: Material) -> None:
@@ -470,6 +478,9 @@ class World:
     def wall_points(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
     def wall_velocities(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def band(self) -> typing.Annotated[list[float], "FixedSize(4)"]:
         ...
     @property
     def dt(self) -> float:

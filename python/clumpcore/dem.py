@@ -330,12 +330,15 @@ def load_checkpoint(path) -> tuple["World", dict, dict]:
 
 
 def _check_state(path, state: dict, density: float) -> None:
-    """Values a world needs, named: finite numbers (the split height may be NaN: off), counters
+    """Values a world needs, named: finite numbers (the split height and the band may be NaN: off), counters
     and sizes >= 0, radii, masses and inertias > 0, a positive density."""
     if not (math.isfinite(density) and density > 0):
         raise ValueError(f"{path}: checkpoint density {density!r} must be finite and > 0")
     for k, v in state.items():
         a = np.asarray(v)
+        # NaN is "off" for the split plane and for the measurement band (its first value)
+        if k == "band" and a.size and np.isnan(a.ravel()[0]):
+            continue
         if a.dtype.kind == "f" and k != "split_y" and not np.isfinite(a).all():
             i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
             raise ValueError(f"{path}: checkpoint field {k!r} holds a non-finite value at {i} ({a.ravel()[i]!r})")
