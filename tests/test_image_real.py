@@ -285,3 +285,22 @@ def test_colour_photos_and_overlays_are_not_read_as_grains(tmp_path, grains_dir)
     two[disc((120, 160), 80, 60, 30)] = (250, 250, 250)
     assert cv2.imwrite(str(tmp_path / "rgb_mask.png"), two)
     assert len(cc.read_grains(tmp_path / "rgb_mask.png")) == 1
+
+
+def test_plot_options_choose_the_pictures_and_warnings_are_one_line(tmp_path, grains_dir, capsys):
+    from clumpcore import cli
+    path = str(grains_dir / "torrey_pines_beach_mask.png")
+    assert cli.main(["measure", path, "--plot", str(tmp_path / "a"), "--plot-max", "9"]) == 0
+    pics = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert len(pics) == 10 and "distribution.png" in pics
+    capsys.readouterr()
+    a, b = (g.label for g in cc.read_grains(path)[3:5])
+    assert cli.main(["measure", path, "--plot", str(tmp_path / "b"), "--plot-grains", str(a), str(b), "99999"]) == 0
+    err = capsys.readouterr().err
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == [
+        "distribution.png", f"torrey_pines_beach_mask_{a:04d}.png", f"torrey_pines_beach_mask_{b:04d}.png"]
+    assert "no measured grain labelled 99999" in err
+    # the resolution warning (a UserWarning of the API) reads as one line of the command's
+    warn = [ln for ln in err.splitlines() if "smaller than 120 px" in ln]
+    assert warn and all(ln.startswith(("clumpcore measure: warning:", "warning:")) for ln in warn)
+    assert "warnings.warn" not in err and ".py:" not in err

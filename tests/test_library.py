@@ -228,6 +228,17 @@ def test_targeted_pass_and_cli(tmp_path, capsys):
     for name in ("library_map.png", "library_histograms.png", "library_gallery.png"):
         assert (tmp_path / "pl" / name).stat().st_size > 2000
     assert cli.main(["library", "info", str(tmp_path / "missing.h5")]) == 2
+    # --workers: the same file from one local worker process; with --scheduler it is refused
+    p1 = tmp_path / "w1.h5"
+    assert cli.main(["library", "build", str(p1), "--synthetic", "12", "--targeted", "12", "--seed", "4",
+                     "--chunk", "6", "--workers", "1"]) == 0
+    with ClumpLibrary.open(p) as a, ClumpLibrary.open(p1) as b:
+        assert a.keys() == b.keys()
+        assert all(np.array_equal(a.get(k).circles, b.get(k).circles) for k in list(a.keys())[:5])
+    capsys.readouterr()
+    assert cli.main(["library", "build", str(tmp_path / "w2.h5"), "--synthetic", "2", "--workers", "2",
+                     "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "--workers" in capsys.readouterr().err
 
 
 def test_killed_build_resumes_to_the_same_file(tmp_path):

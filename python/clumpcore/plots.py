@@ -63,8 +63,17 @@ def plot_measurement(m, outline: np.ndarray, path, title: str | None = None) -> 
     ax.invert_yaxis()  # image coordinates: y down
     ax.set_title(title or f"R = {m.R:.2f}  S = {m.S:.2f}  d = {m.d:.0f} px  corners = {m.n_corners}",
                  fontsize=9)
-    # the legend goes below the grain, where it cannot cover a small one
-    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=3, frameon=False)
+    # the same legend on every grain's picture (entries for corner kinds it lacks included), below
+    # the grain, where it cannot cover a small one
+    if not full:
+        ax.plot([], [], color="tab:red", lw=0.9, label="corner circles")
+    if not weak:
+        ax.plot([], [], color="tab:red", lw=0.4, alpha=0.5, label="corners (partial or no weight)")
+    order = ["outline", "smoothed", "corner circles", "corners (partial or no weight)", "inscribed circle",
+             "min-area box"]
+    handles = {h.get_label(): h for h in ax.get_lines() if not h.get_label().startswith("_")}
+    ax.legend([handles[k] for k in order], order, fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.02),
+              ncol=3, frameon=False)
     ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
     save(fig, path, dpi=110)

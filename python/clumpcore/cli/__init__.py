@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import warnings
 
 from ..settings import validate
 from ..shear import TestStopped
@@ -23,9 +24,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("clumpcore: interrupted", file=sys.stderr)
         return 130
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        # a warning is one line like every other message, without the source line that raised it
+        print(f"clumpcore {a.cmd}: warning: {message}", file=sys.stderr)
+
     try:
         validate(a, parser)      # every value against its declaration, before any work
-        return a.func(a)
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line
+            return a.func(a)
     except (ValueError, OSError, RuntimeError, KeyError, OverflowError) as e:
         # OSError covers missing, unwritable and full outputs (PermissionError, IsADirectoryError,
         # FileExistsError, ENOSPC): one line naming the problem, no traceback

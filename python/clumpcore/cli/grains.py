@@ -49,12 +49,16 @@ def cmd_measure(a) -> int:
         write_csv_atomic(a.csv, rows)
     if a.plot:
         os.makedirs(a.plot, exist_ok=True)
-        for g, m in tqdm(list(zip(gs.grains, ms)), desc="plot", unit="grain",
-                         disable=not sys.stderr.isatty()):
-            if m is None:
-                continue
-            name = f"{os.path.splitext(os.path.basename(g.source))[0]}_{g.label:04d}.png"
-            plot_measurement(m, g.outline, os.path.join(a.plot, name))
+        todo = [(m, g.outline, os.path.join(a.plot, f"{os.path.splitext(os.path.basename(g.source))[0]}_{g.label:04d}.png"))
+                for g, m in zip(gs.grains, ms) if m is not None and (a.plot_grains is None or g.label in a.plot_grains)]
+        if a.plot_grains is not None:
+            missing = sorted(set(a.plot_grains) - {g.label for g, m in zip(gs.grains, ms) if m is not None})
+            if missing:
+                print(f"warning: --plot-grains: no measured grain labelled {', '.join(map(str, missing))}",
+                      file=sys.stderr)
+        if a.plot_max is not None:
+            todo = todo[:a.plot_max]
+        plot_grains(todo, a.threads)
         plot_distribution(good, os.path.join(a.plot, "distribution.png"))
     R = np.array([m.R for m in good])
     S = np.array([m.S for m in good])
@@ -70,6 +74,27 @@ def cmd_measure(a) -> int:
                        d_mm_range=[float(d.min()), float(d.max())])
     print(json.dumps(summary, allow_nan=False))
     return 0
+
+
+def _plot_one(job):
+    plot_measurement(*job)
+    return job[2]
+
+
+def plot_grains(jobs: list, threads: int = 0) -> None:
+    """One picture per (measurement, outline, path), in parallel processes (matplotlib draws
+    on one core) where there are enough to repay starting them."""
+    workers = min(threads or os.cpu_count() or 1, max(1, len(jobs) // 8))
+    bar = dict(total=len(jobs), desc="plot", unit="grain", disable=not sys.stderr.isatty())
+    if workers <= 1:
+        for job in tqdm(jobs, **bar):
+            _plot_one(job)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for _ in tqdm(pool.map(_plot_one, jobs, chunksize=4), **bar):
+            pass
 
 
 def cmd_clump(a) -> int:

@@ -11,6 +11,7 @@ import numpy as np
 
 from .._io import atomic_output
 from ..library import ClumpLibrary, default_data_dir, extend_for_presets
+from ..library.build import process_pool
 from ..plots import (
     plot_library_gallery,
     plot_library_histograms,
@@ -20,6 +21,13 @@ from ..sampling import supply
 from ..shape import params
 from ..specimen import PRESETS, preset
 from .common import check_output_dir, check_output_file, dask_executor, param_overrides, reason_class
+
+
+def _build(a, sources, executor):
+    return ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
+                              seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
+                              edge_margin=a.edge_margin, pattern=a.glob, min_d_px=a.min_d_px,
+                              shape_check=a.shape_check, executor=executor, roundness=params(**param_overrides(a)))
 
 
 def cmd_library(a) -> int:
@@ -33,12 +41,17 @@ def cmd_library(a) -> int:
             print(f"default library: {a.synthetic} synthetic + {a.targeted} targeted grains, seed {a.seed}, "
                   f"real grains from {d or '(none: data folder absent)'}", file=sys.stderr)
         check_output_file(a.path, "library path")
+        if a.workers is not None and a.scheduler:
+            raise ValueError("--workers builds here, --scheduler on a cluster: give one of them")
         with dask_executor(a.scheduler, a.scheduler_timeout, "building") as executor:
-            lib = ClumpLibrary.build(a.path, sources=sources, synthetic=a.synthetic, targeted=a.targeted,
-                                     seed=a.seed, ar=a.ar, chunk=a.chunk, min_area=a.min_area, kind=a.kind,
-                                     edge_margin=a.edge_margin, pattern=a.glob, min_d_px=a.min_d_px,
-                                     shape_check=a.shape_check, executor=executor,
-                                     roundness=params(**param_overrides(a)))
+            pool = process_pool(a.workers) if executor is None and a.workers is not None else None
+            if pool is not None:
+                executor = pool
+            try:
+                lib = _build(a, sources, executor)
+            finally:
+                if pool is not None:
+                    pool.shutdown(cancel_futures=True)
         rej = lib.rejected()
         if lib.shape_measured():
             miss = lib.shape_misses()

@@ -73,6 +73,11 @@ class Measure:
     csv: str | None = setting(None, "write the table here (atomically)", type=str, none="no table")
     plot: str | None = setting(None, "write one picture per grain into this folder", type=str, metavar="DIR",
                                none="no pictures")
+    plot_grains: list | None = setting(None, "with --plot: pictures of these grains only (labels, as in the CSV)",
+                                       type=int, nargs="+", metavar="LABEL", none="every grain")
+    plot_max: int | None = setting(None, "with --plot: at most this many grain pictures (the first in the CSV's "
+                                   "order; the distribution picture is always drawn)", type=int, range=">= 0",
+                                   none="every grain")
     pixel_size_mm: float | None = setting(None, "mm per pixel: adds d_mm, r_ins_mm, corner_r_mm ... to the CSV "
                                           "and summary", unit="mm", range="> 0", none="pixels only")
     threads: int = setting(0, "threads (0: all cores)", range=">= 0")
@@ -109,6 +114,7 @@ class LibraryBuild:
                                "bare flag): leave out clumps whose own R or S misses the grain's after the shape "
                                "guard's retries; off: file unmeasured (fastest)", choices=("record", "reject", "off"),
                                nargs="?", const="reject")
+    workers: int | None = setting(None, "local worker processes", type=int, range=">= 1", none="one per core")
     scheduler: str | None = setting(None, "build on a Dask distributed cluster (e.g. tcp://host:8786)", type=str,
                                     metavar="ADDRESS", none="local processes")
     scheduler_timeout: float = setting(30.0, "seconds to wait for the scheduler", unit="s", range="> 0")
