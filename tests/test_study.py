@@ -323,3 +323,33 @@ def test_study_on_two_local_workers_equals_a_serial_run(tmp_path, capsys):
     rc = cli.main(["study", "paper", "--out", str(tmp_path / "c"), "--soils", "GB", "--seeds", "1",
                    "--workers", "2", "--scheduler", "tcp://127.0.0.1:9"])
     assert rc == 2 and "--workers" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_sigterm_to_a_pooled_study_stops_its_workers_and_it_resumes(tmp_path):
+    # the study on two worker processes: SIGTERM to it reaches the workers, each stops its test
+    # with a checkpoint, the study exits 3 leaving no worker running, and --resume finishes it
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "clumpcore.cli", "study", "paper", "--out", str(out), "--soils", "GB", "--seeds", "2",
+            "--scale", "0.12", "--samples", "200", "--checkpoints", "4", "--box-grains", "0", "--workers", "2",
+            "--prep-checkpoint-steps", "4000"]
+    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while time.time() - t0 < 120 and not any((out / "tests").glob("*/checkpoints/*.h5")):
+        time.sleep(0.2)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 3, err
+    assert "stopped by SIGTERM" in err and "Traceback" not in err
+    # no worker is left writing: the folder does not change any more
+    stamp = sorted((f.name, f.stat().st_mtime) for f in out.rglob("*") if f.is_file())
+    time.sleep(3)
+    assert sorted((f.name, f.stat().st_mtime) for f in out.rglob("*") if f.is_file()) == stamp
+    done = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["tests_done"] == 2

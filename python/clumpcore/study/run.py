@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
+import threading
 import time
 import traceback
 from concurrent.futures import as_completed
@@ -21,7 +23,7 @@ from .. import dem
 from .._version import __version__
 from ..library.default import open_library_for
 from ..sampling import supply
-from ..shear import BoxTooSmall, DirectShear, ShearConfig, make_shear_specimen, run_test
+from ..shear import BoxTooSmall, DirectShear, ShearConfig, TestStopped, make_shear_specimen, run_test
 from ..soils import PAPER_SOILS, SOIL_TABLE, check_preset, is_discs, preset
 from .figures import plot_study
 from .layout import PLAN_KEYS, finite, test_dir, write_json
@@ -207,6 +209,18 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
             executor = own_pool = ProcessPoolExecutor(min(int(workers), len(pending)),
                                                       mp_context=multiprocessing.get_context("spawn"))
             threads = 1
+
+            def forward(sig, frame):
+                # SIGTERM to the study reaches its workers: each stops its test at a chunk's end
+                # with a checkpoint (TestStopped, raised here in turn), none is left running
+                for proc in list(getattr(own_pool, "_processes", {}).values()):
+                    try:
+                        os.kill(proc.pid, sig)
+                    except (ProcessLookupError, PermissionError):
+                        pass
+
+            old_term = signal.signal(signal.SIGTERM, forward) if threading.current_thread() is threading.main_thread() \
+                else None
         else:
             own_pool = None
         if executor is None:
@@ -224,12 +238,16 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
                     soil, seed, d, drawn = futs[f]
                     try:
                         got = f.result()
+                    except TestStopped:             # a worker stopped by Ctrl-C or SIGTERM, at a checkpoint
+                        raise
                     except Exception as e:          # the task itself was lost (a worker died)
                         got = {"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
                     record(soil, seed, d, drawn, got)
             finally:
                 if own_pool is not None:
                     own_pool.shutdown(cancel_futures=True)
+                    if old_term is not None:
+                        signal.signal(signal.SIGTERM, old_term)
         rows = _ordered(rows, jobs)
         summary = summarize(rows, plan)
         summary["study_wall_s_this_run"] = time.time() - t0
