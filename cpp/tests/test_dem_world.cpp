@@ -474,3 +474,38 @@ TEST_CASE("split plane: wall forces from the bodies above it, the rest from thos
   CHECK(m_above > 0);
   CHECK_THROWS_AS(w.set_split(INFINITY), InputError);
 }
+
+TEST_CASE("band stress: a pile at rest reads its walls' and weights' stress, stacked bands add up") {
+  // at rest every body's contact forces balance its weight, so the Love-Weber sum over a
+  // rectangle holding every body is sum over wall contacts f (x) c + sum over bodies m g (x) X:
+  // with smooth walls, the floor at y = 0 and the left wall at x = 0, syy A t = -g sum m Y and
+  // sxx A t = -F_right W (the right wall's push times its distance from the origin)
+  Params p;
+  p.local_damping = 0.3;
+  World w(p);
+  Material mp, mw;
+  mp.friction = 0.3, mw.friction = 0.0;
+  w.set_material(false, mp);
+  w.set_material(true, mw);
+  const double width = 40 * mm, height = 40 * mm;
+  w.add_wall({0, 0}, {width, 0});
+  w.add_wall({width, 0}, {width, height});
+  w.add_wall({0, height}, {0, 0});
+  lattice(w, 70, width, 0.5 * mm, 0.6 * mm, 1.0 * mm, 11);
+  settle(w, 20000, 150, 1e-6);   // smooth walls settle slower than rough ones
+  REQUIRE(w.unbalanced_ratio() < 1e-6);
+  const double g = -p.gravity.y(), area = width * height * p.thickness;
+  double mY = 0, top = 0;
+  for (int b = 0; b < w.n_bodies(); ++b) mY += w.mass_[b] * w.pos_[3 * b + 1], top = std::max(top, w.pos_[3 * b + 1]);
+  const auto s = w.band_stress(0, width, 0, height);
+  CHECK(s[3] == doctest::Approx(-g * mY / area).epsilon(1e-4));
+  CHECK(s[0] == doctest::Approx(-std::fabs(w.walls_[1].force.x()) * width / area).epsilon(1e-3));
+  CHECK(std::fabs(s[1] - s[2]) < 1e-4 * std::fabs(s[3]));
+  // bands stacked inside the pile add up, weighted by their heights, to the band they make
+  const double y0 = 0.1 * top, y1 = 0.45 * top, y2 = 0.8 * top, x0 = 0.2 * width, x1 = 0.8 * width;
+  const auto a = w.band_stress(x0, x1, y0, y1), b = w.band_stress(x0, x1, y1, y2), c = w.band_stress(x0, x1, y0, y2);
+  for (int i = 0; i < 4; ++i)
+    CHECK(a[i] * (y1 - y0) + b[i] * (y2 - y1) == doctest::Approx(c[i] * (y2 - y0)).epsilon(1e-10));
+  CHECK(c[3] < 0);
+  CHECK_THROWS_AS(w.band_stress(1, 0, 0, 1), InputError);
+}

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -90,8 +92,6 @@ def plot_grains(jobs: list, threads: int = 0) -> None:
         for job in tqdm(jobs, **bar):
             _plot_one(job)
         return
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         for _ in tqdm(pool.map(_plot_one, jobs, chunksize=4), **bar):
             pass

@@ -8,13 +8,14 @@ current after every test, and at the end draws the paper's figures and writes ``
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
 import traceback
-from concurrent.futures import as_completed
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 
 import numpy as np
@@ -204,8 +205,6 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
         threads = None
         if executor is None and int(workers) > 1 and len(pending) > 1:
             # local worker processes (spawned: a forked OpenMP runtime can hang), one thread each
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
             executor = own_pool = ProcessPoolExecutor(min(int(workers), len(pending)),
                                                       mp_context=multiprocessing.get_context("spawn"))
             threads = 1
