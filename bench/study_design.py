@@ -11,7 +11,7 @@ The scatter of a measure is the pooled within-soil (seed-to-seed) standard devia
 of a soil is its mean wall time (soils not measured take the mean of the measured clump soils,
 scaled by their body count where known). Prints JSON: per measure the seeds per soil that reach
 the target, the standard errors and the hours (tests one after another, as the study runs them
-on one machine).
+on one machine, or ``--workers`` at once). ``--soils`` chooses the design's soils.
 """
 from __future__ import annotations
 
@@ -84,9 +84,13 @@ def main() -> int:
     ap.add_argument("--target", type=float, default=1.0, help="standard error to reach (deg)")
     ap.add_argument("--hours", type=float, default=4.0, help="time budget of the whole study")
     ap.add_argument("--max-seeds", type=int, default=12)
+    ap.add_argument("--soils", nargs="+", help="the design's clump soils (default: the paper's six; three that "
+                    "differ in R or S alone, e.g. 30A IIA IIA_0.32, make a controlled design without the discs "
+                    "and WGLB)")
+    ap.add_argument("--workers", type=int, default=1, help="tests run at once (study --workers): hours / workers")
     a = ap.parse_args()
     rows = load(a.tests, a.summary)
-    clumps = [s for s in PAPER_SOILS if not is_discs(s) and s != "WGLB"]   # WGLB: the Cu pair, apart
+    clumps = a.soils or [s for s in PAPER_SOILS if not is_discs(s) and s != "WGLB"]   # WGLB: the Cu pair, apart
     cost = {}
     measured = {s: [r["wall_s"] for r in rows if r["soil"] == s and r.get("wall_s")] for s in PAPER_SOILS}
     mean_clump = float(np.mean([np.mean(v) for s, v in measured.items() if v and not is_discs(s)]))
@@ -114,7 +118,8 @@ def main() -> int:
                  "soils_fitted": n_soils, "se_with_endless_seeds": [round(floor_r, 2), round(floor_s, 2)]}
         if plan:
             n, se_r, se_s = plan
-            hours = (n * sum(cost[s] for s in clumps) + cost["GB"] * n + cost["WGLB"]) / 3600
+            extra = 0.0 if a.soils else cost["GB"] * n + cost["WGLB"]     # the paper's design: discs and WGLB too
+            hours = (n * sum(cost[s] for s in clumps) + extra) / 3600 / max(1, a.workers)
             entry.update(seeds_per_clump_soil=n, se_R_effect=round(se_r, 2), se_S_effect=round(se_s, 2),
                          hours=round(hours, 2), within_budget=bool(hours <= a.hours))
         else:

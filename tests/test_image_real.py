@@ -219,9 +219,9 @@ def _area(o):
 
 
 def test_sizes_from_a_0_1_2_mask_match_the_same_segmentations_polygons(grains_dir):
-    # the mask's 2s are the band between grains: each grain gets the half on its side, so its
-    # outline runs along the band's mid-line, where the GeoJSON of the same segmentation draws it
-    # (before 0.12.0 the grains lost the whole band: d 12.8 % small)
+    # the mask's 2s are the band drawn about every grain's outline: each grain grows into it by
+    # half its width, so its outline runs along the band's mid-line, where the GeoJSON of the same
+    # segmentation draws it (before 0.12.0 the grains lost the whole band: d 12.8 % small)
     mask = cc.read_grains(grains_dir / "torrey_pines_mask.png")
     poly = cc.read_grains(grains_dir / "torrey_pines_grains.geojson")
     i, j = _matched(mask.grains, poly.grains)
@@ -229,15 +229,13 @@ def test_sizes_from_a_0_1_2_mask_match_the_same_segmentations_polygons(grains_di
     d_m = np.sqrt([_area(mask[k].outline) for k in i])
     d_g = np.sqrt([_area(poly[k].outline) for k in j])
     ratio = d_m / d_g
-    # what is left is a sub-pixel convention: the outline lies 0.26 px (median) outside the
-    # polygon, +1.1 % on d at these grains' median 38 px, under 1 % from 50 px up
-    assert abs(np.median(ratio) - 1) < 0.015
-    big = d_g * 2 / np.sqrt(np.pi) >= 50
-    assert big.sum() >= 30 and abs(np.median(ratio[big]) - 1) < 0.01
+    # seen: median ratio 0.9986 (10-90 %: 0.990-1.000), the outline 0.03 px inside the polygon
+    assert abs(np.median(ratio) - 1) < 0.01
+    assert np.percentile(ratio, 10) > 0.98 and np.percentile(ratio, 90) < 1.02
     offset = (np.array([_area(mask[k].outline) for k in i]) - np.array([_area(poly[k].outline) for k in j])) / \
         np.array([np.sum(np.linalg.norm(np.diff(np.vstack([poly[k].outline, poly[k].outline[:1]]), axis=0), axis=1))
                   for k in j])
-    assert abs(np.median(offset)) < 0.4
+    assert abs(np.median(offset)) < 0.15
     # the grain's own pixels decide the edge rule: the same grains are kept as without the band
     old = cc.grains_from_mask(cv2.imread(str(grains_dir / "torrey_pines_mask.png"), cv2.IMREAD_UNCHANGED) == 1,
                               "m", 100, connectivity=4, frame=frame_widths(

@@ -200,6 +200,12 @@ def test_study_runs_resumes_and_refuses_other_settings(tmp_path):
         study.run_study(out, scale=0.12, seeds=2, soils=["GB"], overrides=FAST, progress=False)
     with pytest.raises(ValueError, match="other settings"):
         study.run_study(out, scale=0.15, seeds=2, soils=["GB"], overrides=FAST, resume=True, progress=False)
+    # more seeds extend the study (its tests stay valid); fewer are refused
+    with pytest.raises(ValueError, match="other settings"):
+        study.run_study(out, scale=0.12, seeds=1, soils=["GB"], overrides=FAST, resume=True, progress=False)
+    more = study.run_study(out, scale=0.12, seeds=3, soils=["GB"], overrides=FAST, resume=True, progress=False,
+                           run_tests=False)
+    assert more["tests_done"] == 2 and more["tests_not_run"] == 1
 
 
 def test_study_records_a_failed_test_and_goes_on(tmp_path):

@@ -168,27 +168,49 @@ def edge_reason(bbox, shape, margin: int, frame=(0, 0, 0, 0)):
     return (f"{near} px from {where} (edge_margin {margin} px): likely cut by it")
 
 
+def band_half_width(lab: np.ndarray, band: np.ndarray) -> float:
+    """Half the width of a 0/1/2 mask's boundary band (px), from the band pixels next to a grain
+    that face the background: the distance from there to the background is the band's width plus
+    one pixel where it separates a grain from the background (segmentation masks draw it 4-6 px
+    wide); the median over the image, halved."""
+    grain = lab > 0
+    if not band.any() or not grain.any():
+        return 0.0
+    d_grain = cv2.distanceTransform((~grain).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    background = ~grain & ~band
+    d_bg = cv2.distanceTransform((~background).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    edge = band & (d_grain <= 1.0)
+    w = d_bg[edge]
+    w = w[w < 15]           # a band between two grains runs far from any background
+    return float(np.median(w)) / 2 if len(w) else 0.0
+
+
 def share_band(lab: np.ndarray, band: np.ndarray, frame=(0, 0, 0, 0)) -> np.ndarray:
     """The label image ``lab`` (0 background) grown into the boundary ``band`` (true pixels; a
-    0/1/2 mask's 2s): each band pixel goes to its nearest pixel outside the band, a grain's or the
-    background's, so the band is cut along its mid-line and every grain gets the half of it on its
-    side (the outline the segmentation drew runs there). Band pixels in the ``frame`` stay background."""
+    0/1/2 mask's 2s) by half the band's width (``band_half_width``): each band pixel within that
+    distance of a grain goes to its nearest grain, so every grain's outline runs along the band's
+    mid-line, where the segmentation drew it, at a constant distance from its own pixels (a
+    Voronoi split of the band would leave spikes at the points where three regions meet). Band
+    pixels in the ``frame`` stay background."""
     band = np.asarray(band, bool).copy()
     h, w = band.shape
     t, b, l, r = frame
     outside = np.zeros_like(band)
     outside[:t], outside[h - b:], outside[:, :l], outside[:, w - r:] = True, True, True, True
     band &= ~outside
-    if not band.any():
+    if not band.any() or not (lab > 0).any():
         return lab
-    # the nearest non-band pixel of every pixel: OpenCV numbers the zero pixels of its input in
-    # raster order (DIST_LABEL_PIXEL), so the owner of zero pixel i is lab.flat[zeros[i - 1]]
-    _, nearest = cv2.distanceTransformWithLabels(band.astype(np.uint8), cv2.DIST_L2, 5,
-                                                 labelType=cv2.DIST_LABEL_PIXEL)
-    zeros = np.flatnonzero(~band.ravel())
-    owner = lab.ravel()[zeros]
+    reach = band_half_width(lab, band)
+    # the nearest grain pixel of every pixel: OpenCV numbers the zero pixels of its input in
+    # raster order (DIST_LABEL_PIXEL), so the owner of zero pixel i is lab.flat[grains[i - 1]]
+    src = (lab == 0).astype(np.uint8)
+    _, nearest = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+    d_grain = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    grains = np.flatnonzero(lab.ravel() > 0)
+    owner = lab.ravel()[grains]
+    take = band & (d_grain <= reach)
     out = lab.copy()
-    out[band] = owner[nearest[band] - 1]
+    out[take] = owner[nearest[take] - 1]
     return out
 
 

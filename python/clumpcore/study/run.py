@@ -100,7 +100,8 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
     soils, see ``library.open_default_library``). ``overrides``: ShearConfig fields applied to
     every test. ``resume``: continue a study in ``out`` (finished tests are read back, started
     ones continue from their checkpoints); without it, a folder that already holds a study is
-    refused. ``run_tests=False`` (with ``resume``) runs nothing: the summary, figures and report
+    refused, except for more seeds (``resume`` with a larger ``seeds`` extends the study). ``run_tests=False``
+    (with ``resume``) runs nothing: the summary, figures and report
     of the tests finished so far, the others listed as not run. ``only``: soils of the plan whose
     tests this run may start or continue (the cheap ones first, say); the plan, summary, figures
     and report still cover every soil, the others' unfinished tests listed as not run. ``workers``
@@ -141,7 +142,16 @@ def run_study(out: str, scale: float = 0.3, seeds=3, soils=None, library=None,
             old = json.load(f)
         if not resume:
             raise ValueError(f"{out} already holds a study: --resume it, or choose another folder")
-        if {k: old.get(k) for k in PLAN_KEYS} != plan:
+        def more_seeds(a, b):
+            # a resumed study may ask for more seeds (of every soil, or per soil): its tests stay valid
+            if isinstance(a, dict) or isinstance(b, dict):
+                a = a if isinstance(a, dict) else {k: a for k in plan["soils"]}
+                b = b if isinstance(b, dict) else {k: b for k in plan["soils"]}
+                return set(a) == set(b) and all(int(b[k]) >= int(a[k]) for k in a)
+            return a is not None and int(b) >= int(a)
+
+        same = {k: old.get(k) for k in PLAN_KEYS if k != "seeds"} == {k: plan[k] for k in PLAN_KEYS if k != "seeds"}
+        if not (same and more_seeds(old.get("seeds"), plan["seeds"])):
             raise ValueError(f"{out} holds a study with other settings ({ {k: old.get(k) for k in PLAN_KEYS} }); "
                              "resume it with those, or choose another folder")
     lib, own = open_library_for(soils, library, progress)
