@@ -316,10 +316,16 @@ def plot_shear_curves(test, path, label: str | None = None, ux_max_mm: float | N
     a1.plot([r.ux_peak_mm], [tp], "o", color="C3", label=f"peak: φp = {r.phi_p:.1f}°")
     if "T_split_N" in c and getattr(r, "phi_mob", None) is not None:
         split = moving_average(c["T_split_N"] / c["N_split_N"], k | 1)
-        a1.plot(c["ux_mm"], split, color="C1", lw=1.4, label="split plane, smoothed (the soil)")
+        a1.plot(c["ux_mm"], split, color="C1", lw=1.4, label="split plane, smoothed")
         lo, hi = (v * test.cfg.box[0] * 1e3 for v in test.cfg.mob_window)
         a1.plot([lo, hi], [np.tan(np.radians(r.phi_mob))] * 2, color="C1", lw=3, alpha=0.6,
                 label=f"mobilised: φmob = {r.phi_mob:.1f}°")
+    if "T_band_N" in c and getattr(r, "phi_band_mob", None) is not None:
+        band = moving_average(c["T_band_N"] / np.maximum(c["N_band_N"], 1e-30), k | 1)
+        a1.plot(c["ux_mm"], band, color="C4", lw=1.4, label="measurement band, smoothed (the soil's strength)")
+        lo, hi = (v * test.cfg.box[0] * 1e3 for v in test.cfg.mob_window)
+        a1.plot([lo, hi], [np.tan(np.radians(r.phi_band_mob))] * 2, color="C4", lw=3, alpha=0.6,
+                label=f"mobilised in the band: {r.phi_band_mob:.1f}°")
     a1.set_ylabel("τ / σn")
     a1.legend(fontsize=7, loc="lower right")
     a1.grid(alpha=0.3)

@@ -103,11 +103,12 @@ def cmd_demo(a) -> int:
         shutil.rmtree(os.path.join(shear_out, "checkpoints"))
     ds = run_test(cfg, out=shear_out, library=lib_path)
     r = ds.result
-    mob = "n/a" if r.phi_mob is None else f"{r.phi_mob:.1f} deg"
+    mob = "n/a" if r.phi_band_mob is None else f"{r.phi_band_mob:.1f} deg"
     low = cfg.box[1] * 1e3 / max(r.extra.get("largest_grain_mm") or 1e-9, 1e-9)
     print(f"direct shear: IB dense in a {cfg.box[0] * 1e3:.0f} x {cfg.box[1] * 1e3:.1f} mm box, {r.N} clumps, "
-          f"n = {r.n_consolidated:.3f} at {cfg.sigma_kpa:g} kPa; friction on the split plane (the soil's, mobilised "
-          f"over ux {cfg.mob_window[0] * 100:g}-{cfg.mob_window[1] * 100:g} % of the box) {mob}; the paper's "
+          f"n = {r.n_consolidated:.3f} at {cfg.sigma_kpa:g} kPa; the soil's friction (the stress about the split, "
+          f"clear of the side walls, mobilised over ux {cfg.mob_window[0] * 100:g}-{cfg.mob_window[1] * 100:g} % of "
+          f"the box) {mob}; the paper's "
           f"phi_p = atan(T/P) {r.phi_p:.1f} deg (T: the upper half's load, P: the cap's; the side walls' friction "
           f"is in it); psi_p = {r.psi_p:.1f} deg (I = {r.inertial_reached:.2g}; "
           f"{sum(r.wall_s.values()):.0f} s); {shear_out}/shear_curves.png")

@@ -80,5 +80,6 @@ def cmd_study(a) -> int:
                       workers=a.workers)
     print(json.dumps({"out": a.out, "tests_done": s["tests_done"], "tests_failed": s["tests_failed"],
                       "soils": {k: {q: (None if v[q]["mean"] is None else round(v[q]["mean"], 3))
-                                    for q in ("phi_mob", "phi_p", "psi_max", "n")} for k, v in s["soils"].items()}}))
+                                    for q in ("phi_band_mob", "phi_mob", "phi_p", "psi_max", "n")}
+                                for k, v in s["soils"].items()}}))
     return 0

@@ -199,9 +199,10 @@ class ShearResult:
     peak_rule: str = ""
 
     def summary(self) -> dict:
-        """The figures a user reads first, the soil's strength first: the mobilised friction on
-        the split plane (the measure the docs name), then the paper's T/P peak, dilation, density."""
+        """The figures a user reads first, the soil's strength first: the friction mobilised in
+        the measurement band (the measure the docs name), then the split plane's, the paper's T/P
+        peak, dilation, density."""
         r = lambda v, k=2: None if v is None else round(v, k)  # noqa: E731
-        return {"phi_mob": r(self.phi_mob), "phi_split_peak": r(self.phi_split_peak), "phi_p": r(self.phi_p),
+        return {"phi_band_mob": r(self.phi_band_mob), "phi_band_cs": r(self.phi_band_cs), "phi_mob": r(self.phi_mob), "phi_split_peak": r(self.phi_split_peak), "phi_p": r(self.phi_p),
                 "psi_max": r(self.psi_max), "psi_p": r(self.psi_p), "phi_cs": r(self.phi_cs),
                 "n": r(self.n_consolidated, 4), "n_cs": r(self.n_cs, 4)}

@@ -16,9 +16,11 @@ from .layout import write_json
 
 __all__ = ["summarize", "write_summary", "trends", "write_report", "STRENGTH_MEASURE", "MEASURES"]
 
-# the soil's strength: the mobilised friction on the split plane (ShearResult.phi_mob), read over a
-# fixed displacement window, so neither the side walls' share nor a single peak sample decides it
-STRENGTH_MEASURE = "phi_mob"
+# the soil's strength: the friction mobilised in the measurement band (ShearResult.phi_band_mob):
+# the Love-Weber stress about the split, clear of the side walls, read over a fixed displacement
+# window, so neither the walls' share, nor which half a straddling grain's centre is in, nor a
+# single peak sample decides it (its seed-to-seed sd is the smallest of the strength measures)
+STRENGTH_MEASURE = "phi_band_mob"
 MEASURES = ("phi_mob", "phi_split_peak", "phi_band_mob", "phi_band_peak", "phi_band_cs", "psi_max", "phi_cs", "n_cs")
 
 
@@ -148,7 +150,7 @@ def trends(summary: dict) -> list:
     # the soil's strength on the split plane, over the clump soils only (the discs apart): a joint
     # least-squares fit q = a + b_R Rm + b_S Sm over every test of those soils
     clumps = [r for r in rows if not is_discs(r["soil"])]
-    for q in (STRENGTH_MEASURE, "phi_split_peak", "psi_max", "phi_cs", "phi_p"):
+    for q in (STRENGTH_MEASURE, "phi_band_cs", "phi_mob", "phi_split_peak", "psi_max", "phi_cs", "phi_p"):
         rs = [r for r in clumps if r.get(q) is not None]
         fit = _joint_fit([(r["Rm"], r["Sm"]) for r in rs], [r[q] for r in rs])
         for k, x in ((0, "R"), (1, "S")):
@@ -190,15 +192,17 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
          f"{summary['wall_s_tests'] / 60:.1f} min of test wall time.", "",
          "Covariance of (R, S): IB's measured one for IB; for the other soils, whose means alone the "
          "paper gives, IB's coefficients of variation and correlation scaled to each soil's means.", "",
-         f"The soil's strength is `{STRENGTH_MEASURE}`: the friction mobilised on the split plane (every wall contact "
-         "attributed to the half its body is in), averaged over a fixed displacement window; `phi_p` is the paper's "
-         "atan(T/P) at the peak (T the upper half's load, P the cap's: the side walls' vertical share is in it).", "",
+         f"The soil's strength is `{STRENGTH_MEASURE}`: the friction mobilised in the measurement band (the Love-Weber "
+         "stress of a band about the split, clear of the side walls), averaged over a fixed displacement window; "
+         "`phi_mob` is the same on the split plane (wall contacts attributed to the half a body's centre is in); "
+         "`phi_p` is the paper's atan(T/P) at the peak (T the upper half's load, P the cap's: the side walls' "
+         "vertical share is in it).", "",
          *(["Boxes per soil (each at least 6 of its largest grains high): "
             + ", ".join(f"{k} {'refused' if v is None else v}" for k, v in plan["soil_scales"].items()) + ".", ""]
            if plan.get("soil_scales") else []),
-         "| soil | Rm | Sm | Cu | tests | N | n | phi_mob deg | phi_p (T/P) deg | psi_max deg | psi_p deg | "
-         "phi_cs deg | n_cs | I | wall min |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "| soil | Rm | Sm | Cu | tests | N | n | phi_band_mob deg | phi_mob deg | phi_p (T/P) deg | psi_max deg | "
+         "psi_p deg | phi_band_cs deg | n_cs | I | wall min |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def ms(s, k, f="{:.1f}"):
         v = s.get(k) or {}
@@ -209,8 +213,9 @@ def write_report(out: str, summary: dict, supply_rep: dict | None = None) -> str
     for soil, s in summary["soils"].items():
         wall = (s.get("wall_s") or {}).get("mean")
         L.append(f"| {soil} | {s.get('Rm')} | {s.get('Sm')} | {s.get('Cu')} | {s['done']}/{s.get('planned', s['tests'])} | "
-                 f"{ms(s, 'N', '{:.0f}')} | {ms(s, 'n', '{:.3f}')} | {ms(s, 'phi_mob')} | {ms(s, 'phi_p')} | "
-                 f"{ms(s, 'psi_max')} | {ms(s, 'psi_p')} | {ms(s, 'phi_cs')} | {ms(s, 'n_cs', '{:.3f}')} | "
+                 f"{ms(s, 'N', '{:.0f}')} | {ms(s, 'n', '{:.3f}')} | {ms(s, 'phi_band_mob')} | {ms(s, 'phi_mob')} | "
+                 f"{ms(s, 'phi_p')} | {ms(s, 'psi_max')} | {ms(s, 'psi_p')} | {ms(s, 'phi_band_cs')} | "
+                 f"{ms(s, 'n_cs', '{:.3f}')} | "
                  f"{ms(s, 'I', '{:.1e}')} | "
                  f"{'-' if wall is None else f'{wall / 60:.1f}'} |")
     failed = [r for r in summary["rows"] if r.get("status", "").startswith("failed")]
