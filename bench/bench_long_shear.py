@@ -50,30 +50,47 @@ def _stats(v):
             "n": int(len(v))}
 
 
+def _one(job) -> dict:
+    src, dst, fraction = job
+    try:
+        return {"results": reshear(src, dst, fraction)}
+    except Exception as e:       # one failed reshear is recorded, the others go on
+        return {"error": f"{type(e).__name__}: {e}"}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", help="a study folder whose tests kept their consolidated checkpoints")
     ap.add_argument("--out", required=True)
     ap.add_argument("--shear-fraction", type=float, default=0.25)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--seeds", type=int, nargs="+", help="only these seeds (default: every finished test)")
     ap.add_argument("--ref", default="IIA", help="the soil the others are compared with")
     a = ap.parse_args()
     tests = sorted(d for d in os.listdir(os.path.join(a.study, "tests"))
                    if os.path.exists(os.path.join(a.study, "tests", d, "checkpoints", "consolidated.h5"))
-                   and os.path.exists(os.path.join(a.study, "tests", d, "results.json")))
+                   and os.path.exists(os.path.join(a.study, "tests", d, "results.json"))
+                   and (a.seeds is None or int(d.rsplit("_seed", 1)[1]) in a.seeds))
     if not tests:
         raise SystemExit(f"{a.study}: no finished test with its consolidated checkpoint")
+    # seed by seed, so a partial run already compares every soil
+    tests.sort(key=lambda d: (int(d.rsplit("_seed", 1)[1]), d))
     jobs = [(os.path.join(a.study, "tests", t), os.path.join(a.out, t), a.shear_fraction) for t in tests]
     os.makedirs(a.out, exist_ok=True)
     with ProcessPoolExecutor(max(1, a.workers), mp_context=multiprocessing.get_context("spawn")) as pool:
-        longs = list(pool.map(reshear, *zip(*jobs)))
-    rows = []
-    for t, lr in zip(tests, longs):
+        got = list(pool.map(_one, jobs))
+    rows, failed = [], {}
+    for t, g in zip(tests, got):
+        if "error" in g:
+            failed[t] = g["error"]
+            continue
+        lr = g["results"]
         with open(os.path.join(a.study, "tests", t, "results.json")) as f:
             sr = json.load(f)
         soil, seed = t.rsplit("_seed", 1)
         rows.append({"soil": soil, "seed": int(seed), "short": {k: sr.get(k) for k in MEASURES},
                      "long": {k: lr.get(k) for k in MEASURES},
+                     "dilation_cs": {"short": sr.get("dilation_cs"), "long": lr.get("dilation_cs")},
                      "shear_s": {"short": sr["wall_s"]["shear"], "long": lr["wall_s"]["shear"]},
                      "shear_fraction": {"short": sr["config"]["shear_fraction"], "long": lr["config"]["shear_fraction"]}})
     soils = list(dict.fromkeys(r["soil"] for r in rows))
@@ -93,8 +110,8 @@ def main() -> int:
                 d[k] = {"diff": x["mean"] - y["mean"],
                         "se": math.sqrt(x["sd"] ** 2 / x["n"] + y["sd"] ** 2 / y["n"])}
             diff[f"{s} - {a.ref}"][run] = d
-    print(json.dumps({"study": a.study, "shear_fraction": a.shear_fraction, "rows": rows, "soils": per,
-                      "differences": diff}, indent=1, default=float))
+    print(json.dumps({"study": a.study, "shear_fraction": a.shear_fraction, "rows": rows, "failed": failed,
+                      "soils": per, "differences": diff}, indent=1, default=float))
     return 0
 
 
