@@ -299,6 +299,6 @@ def test_plot_options_choose_the_pictures_and_warnings_are_one_line(tmp_path, gr
         "distribution.png", f"torrey_pines_beach_mask_{a:04d}.png", f"torrey_pines_beach_mask_{b:04d}.png"]
     assert "no measured grain labelled 99999" in err
     # the resolution warning (a UserWarning of the API) reads as one line of the command's
-    warn = [ln for ln in err.splitlines() if "smaller than 120 px" in ln]
+    warn = [ln for ln in err.splitlines() if "smaller than 150 px" in ln]
     assert warn and all(ln.startswith(("clumpcore measure: warning:", "warning:")) for ln in warn)
     assert "warnings.warn" not in err and ".py:" not in err

@@ -17,7 +17,7 @@ def _grain(d, shape=None):
 
 
 def test_R_reliable_follows_the_size_limit():
-    assert cc.R_MIN_D_PX == 120
+    assert cc.R_MIN_D_PX == 150
     big, small = cc.measure(_grain(200)), cc.measure(_grain(60))
     assert big.R_reliable and not small.R_reliable
     assert big.row()["R_reliable"] is True and small.row()["R_reliable"] is False
@@ -25,7 +25,7 @@ def test_R_reliable_follows_the_size_limit():
 
 def test_measure_many_warns_when_most_grains_are_too_small():
     small = [_grain(60)] * 6
-    with pytest.warns(UserWarning, match=r"6 of 6 grains are smaller than 120 px"):
+    with pytest.warns(UserWarning, match=r"6 of 6 grains are smaller than 150 px"):
         cc.measure_many(small, progress=False)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -47,7 +47,7 @@ def _mask_with_discs(path, diameters):
 
 
 def test_library_refuses_real_grains_too_small_for_their_roundness(tmp_path):
-    src = _mask_with_discs(tmp_path / "discs.png", [70, 90, 150, 180])
+    src = _mask_with_discs(tmp_path / "discs.png", [70, 120, 170, 200])
     lib = cc.ClumpLibrary.build(tmp_path / "lib.h5", sources=[src], progress=False)
     with lib:
         assert len(lib) == 2
@@ -64,5 +64,5 @@ def test_cli_measure_warns_about_small_grains(tmp_path, capsys):
 
     src = _mask_with_discs(tmp_path / "small.png", [40, 45, 50, 55, 60, 65])
     assert cli.main(["measure", str(src)]) == 0
-    assert "warning: 6 of 6 grains are smaller than 120 px" in capsys.readouterr().err
+    assert "warning: 6 of 6 grains are smaller than 150 px" in capsys.readouterr().err
 

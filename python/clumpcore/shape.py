@@ -30,11 +30,13 @@ RoundnessParams = _core.RoundnessParams
 
 # Roundness is taken as reliable from this equal-area diameter (input pixels) up. On real grains
 # R rises as the resolution falls, because small corners stop being resolved: downsampled from
-# >= 170 px, 22 real grains read mean R +0.028 at 120 px, +0.062 at 100, +0.074 at 86, +0.14 at
-# 43 and +0.26 at 22 px (0.7.0, bench/bench_resolution.py; S moves by <= 0.016). 120 px is the
-# smallest size tested whose mean bias is within 0.03. Clean synthetic shapes are accurate at
-# smaller sizes (bench_measure.py), so the flag speaks of real images.
-R_MIN_D_PX = 120.0
+# >= 170 px, 25 real grains of the shared masks (0.12.0 outlines) read mean R -0.011 at 150 px
+# (90th percentile of |change| 0.059), +0.030 at 120 (0.081), +0.034 at 100 (0.122), +0.061 at 86,
+# +0.145 at 43 and +0.269 at 22 px (bench/bench_resolution.py; S moves by <= 0.016). 150 px is the
+# smallest size tested where the mean change is within 0.03 and its 90th percentile within 0.06
+# (0.7.0-0.11.0: 120 px, on the mean alone). Clean synthetic shapes are accurate at smaller sizes
+# (bench_measure.py), so the flag speaks of real images.
+R_MIN_D_PX = 150.0
 
 _PARAM_NAMES = ("std_diameter", "spacing", "loess_span", "min_window_px", "max_dev", "max_dev_px",
                 "inside_factor", "fit_tolerance", "pixel_tolerance", "flat_factor",
@@ -186,7 +188,7 @@ def resolution_warning(ms) -> str | None:
     low = sum(1 for m in ms if m.d < R_MIN_D_PX)
     if len(ms) >= 5 and low > len(ms) / 2:
         return (f"{low} of {len(ms)} grains are smaller than {R_MIN_D_PX:g} px across: their roundness reads "
-                f"high (+0.03 at 120 px to +0.26 at 22 px on real grains; R_reliable is False for them)")
+                f"high (+0.03 at 120 px to +0.27 at 22 px on real grains; R_reliable is False for them)")
     return None
 
 

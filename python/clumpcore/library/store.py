@@ -59,7 +59,7 @@ class ClumpLibrary:
         (its retries) and leaves out the clumps that still miss, with the reason; "off" files
         the clump maker's clumps unmeasured (the fastest; bench/RESULTS.md has the costs).
         Clumps stopped by the circle cap short of the target area ratio are always left out.
-        ``min_d_px`` (default ``shape.R_MIN_D_PX``, 120 px): real grains smaller across than
+        ``min_d_px`` (default ``shape.R_MIN_D_PX``, 150 px): real grains smaller across than
         this are left out, their R unreliable (it reads high as small corners stop being
         resolved); 0 files them. Synthetic grains are clean rasters, accurate at their size."""
         done = build_library(path, sources, synthetic, seed, ar, executor, chunk, progress, min_area, diameter_px,
