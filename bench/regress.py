@@ -11,6 +11,7 @@ The suite (each item timed over --reps repeats; medians and spread; accuracy fig
 
   measure_256     measurement, one thread, the analytic example shapes at 256 px: s per grain;
                   max |R - exact|, max |S - exact|
+  image_to_R      a ~290-px grain's mask traced and measured, one thread: s per grain; max |R - exact|
   measure_clump   measure + make_clump on the same grains: s per grain; min AR reached, max |R_clump - R|
   library_build   ClumpLibrary.build of 2,000 synthetic grains (quick: 300) on all cores: s
   specimen_draw   make_specimen of IB (300 x 150 mm vessel; quick: 100 x 50) from that library: s
@@ -52,6 +53,7 @@ CACHE = HERE / ".cache" / "regress"
 TOLERANCE = {
     "measure_256.R_err_max": ("<=", 0.03),        # measured 0.022 at >= 200 px (RESULTS.md)
     "measure_256.S_err_max": ("<=", 0.012),
+    "image_to_R.R_err_max": ("<=", 0.03),
     "measure_clump.AR_min": (">=", 0.985),         # target 0.995; the shape guard may stop earlier
     "measure_clump.R_clump_err_max": ("<=", 0.06),
     "restitution.e_rel_err": ("<=", 0.01),         # safety 0.005 keeps it under 1 % (tests)
@@ -79,6 +81,22 @@ def b_measure(cc, quick, reps, work):
     return {"time_s": [t / len(grains) for t in ts], "unit": "s/grain",
             "R_err_max": float(max(abs(a - b) for a, b in R)),
             "S_err_max": float(max(abs(m.S - s.S) for m, s in zip(ms, shapes)))}
+
+
+def b_image(cc, quick, reps, work):
+    """Image to R: the mask of one ~290-px grain traced and measured, one thread (what a user's
+    single grain costs, the tracing included: measure_256 starts from traced outlines)."""
+    from clumpcore import synthetic as sy
+
+    shapes = [s for s, _ in sy.example_grains()][:3]
+    masks = [np.pad(sy.rasterize(s, 290) > 0, 5) for s in shapes]
+
+    def run():
+        return [cc.measure_many(cc.grains_from_mask(m).grains, threads=1, progress=False)[0][0] for m in masks]
+
+    ts, ms = _timed(run, reps)
+    return {"time_s": [t / len(masks) for t in ts], "unit": "s/grain",
+            "R_err_max": float(max(abs(m.R - s.R) for m, s in zip(ms, shapes) if np.isfinite(s.R)))}
 
 
 def b_clump(cc, quick, reps, work):
@@ -223,7 +241,7 @@ def b_shear(cc, quick, reps, work):
             "N": int(r.N), "force_balance": float(r.force_balance)}
 
 
-SUITE = [("measure_256", b_measure), ("measure_clump", b_clump), ("library_build", b_library),
+SUITE = [("measure_256", b_measure), ("image_to_R", b_image), ("measure_clump", b_clump), ("library_build", b_library),
          ("specimen_draw", b_specimen), ("restitution", b_restitution), ("shear_short", b_shear),
          ("dem_packed", b_dem_packed), ("dem_uniform", b_dem_uniform)]
 
