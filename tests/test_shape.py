@@ -240,8 +240,9 @@ def test_other_sphericities_of_a_disc_and_a_rectangle():
 def test_batch_is_independent_of_threads_and_matches_single():
     shapes = [rotated(s, 0.3 * i) for i, s in enumerate(ROUNDED)]
     grains = [cc.grains_from_mask(sy.rasterize(s, 150) > 0).grains[0] for s in shapes]
-    one, e1 = cc.measure_many(grains, threads=1, chunk=3)
-    two, e2 = cc.measure_many(grains, threads=2)
+    # (most of these grains are under R_MIN_D_PX: said once, beside the point here)
+    one, e1 = cc.measure_many(grains, threads=1, chunk=3, warn_resolution=False)
+    two, e2 = cc.measure_many(grains, threads=2, warn_resolution=False)
     assert not e1 and not e2
     for a, b, g in zip(one, two, grains):
         assert a.R == b.R and a.S == b.S and a.d == b.d
