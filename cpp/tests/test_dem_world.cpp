@@ -235,12 +235,11 @@ TEST_CASE("an eccentric clump hitting a wall: the impulse turns it by r x J") {
   CHECK(w.vel_[2] < 0);  // struck on its left end from below: turns clockwise
 }
 
-TEST_CASE("a settled pile: wall reactions equal its weight, and a servo holds its stress") {
-  Params p;
-  p.local_damping = 0.3;
-  World w(p);
+// 70 discs on a jittered lattice settled in an open box [0, 40] x [0, 40] mm (floor, right and
+// left walls), particle friction 0.3, wall friction `wall_mu`, local damping 0.3
+static void settled_pile(World& w, double wall_mu, long long chunk, int rounds, double ratio) {
   Material mp, mw;
-  mp.friction = 0.3, mw.friction = 0.3;
+  mp.friction = 0.3, mw.friction = wall_mu;
   w.set_material(false, mp);
   w.set_material(true, mw);
   const double width = 40 * mm, height = 40 * mm;
@@ -248,7 +247,20 @@ TEST_CASE("a settled pile: wall reactions equal its weight, and a servo holds it
   w.add_wall({width, 0}, {width, height});
   w.add_wall({0, height}, {0, 0});
   lattice(w, 70, width, 0.5 * mm, 0.6 * mm, 1.0 * mm, 11);
-  settle(w, 20000, 40, 1e-7);
+  settle(w, chunk, rounds, ratio);
+}
+
+static Params pile_params() {
+  Params p;
+  p.local_damping = 0.3;
+  return p;
+}
+
+TEST_CASE("a settled pile: wall reactions equal its weight, and a servo holds its stress") {
+  const Params p = pile_params();
+  World w(p);
+  const double width = 40 * mm;
+  settled_pile(w, 0.3, 20000, 40, 1e-7);
   REQUIRE(w.unbalanced_ratio() < 1e-7);
   double fy = 0;
   for (const auto& wl : w.walls_) fy += wl.force.y();
@@ -480,19 +492,10 @@ TEST_CASE("band stress: a pile at rest reads its walls' and weights' stress, sta
   // rectangle holding every body is sum over wall contacts f (x) c + sum over bodies m g (x) X:
   // with smooth walls, the floor at y = 0 and the left wall at x = 0, syy A t = -g sum m Y and
   // sxx A t = -F_right W (the right wall's push times its distance from the origin)
-  Params p;
-  p.local_damping = 0.3;
+  const Params p = pile_params();
   World w(p);
-  Material mp, mw;
-  mp.friction = 0.3, mw.friction = 0.0;
-  w.set_material(false, mp);
-  w.set_material(true, mw);
   const double width = 40 * mm, height = 40 * mm;
-  w.add_wall({0, 0}, {width, 0});
-  w.add_wall({width, 0}, {width, height});
-  w.add_wall({0, height}, {0, 0});
-  lattice(w, 70, width, 0.5 * mm, 0.6 * mm, 1.0 * mm, 11);
-  settle(w, 20000, 150, 1e-6);   // smooth walls settle slower than rough ones
+  settled_pile(w, 0.0, 20000, 150, 1e-6);   // smooth walls settle slower than rough ones
   REQUIRE(w.unbalanced_ratio() < 1e-6);
   const double g = -p.gravity.y(), area = width * height * p.thickness;
   double mY = 0, top = 0;
