@@ -15,6 +15,7 @@ add_library(clumpcore_core STATIC
   src/dem/servo.cpp
   src/dem/grid.cpp
   src/dem/world.cpp
+  src/dem/contacts.cpp
   src/dem/measures.cpp
   src/dem/step_size.cpp
   src/dem/state.cpp
