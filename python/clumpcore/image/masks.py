@@ -168,19 +168,15 @@ def edge_reason(bbox, shape, margin: int, frame=(0, 0, 0, 0)):
     return (f"{near} px from {where} (edge_margin {margin} px): likely cut by it")
 
 
-def band_half_width(lab: np.ndarray, band: np.ndarray) -> float:
+def band_half_width(d_grain: np.ndarray, grain: np.ndarray, band: np.ndarray) -> float:
     """Half the width of a 0/1/2 mask's boundary band (px), from the band pixels next to a grain
-    that face the background: the distance from there to the background is the band's width plus
-    one pixel where it separates a grain from the background (segmentation masks draw it 4-6 px
-    wide); the median over the image, halved."""
-    grain = lab > 0
-    if not band.any() or not grain.any():
-        return 0.0
-    d_grain = cv2.distanceTransform((~grain).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    (``d_grain``: each pixel's distance to the nearest grain pixel) that face the background: the
+    distance from there to the background is the band's width plus one pixel where it separates a
+    grain from the background (segmentation masks draw it 4-6 px wide); the median over the
+    image, halved."""
     background = ~grain & ~band
     d_bg = cv2.distanceTransform((~background).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    edge = band & (d_grain <= 1.0)
-    w = d_bg[edge]
+    w = d_bg[band & (d_grain <= 1.0)]
     w = w[w < 15]           # a band between two grains runs far from any background
     return float(np.median(w)) / 2 if len(w) else 0.0
 
@@ -200,12 +196,12 @@ def share_band(lab: np.ndarray, band: np.ndarray, frame=(0, 0, 0, 0)) -> np.ndar
     band &= ~outside
     if not band.any() or not (lab > 0).any():
         return lab
-    reach = band_half_width(lab, band)
     # the nearest grain pixel of every pixel: OpenCV numbers the zero pixels of its input in
     # raster order (DIST_LABEL_PIXEL), so the owner of zero pixel i is lab.flat[grains[i - 1]]
     src = (lab == 0).astype(np.uint8)
     _, nearest = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
     d_grain = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    reach = band_half_width(d_grain, lab > 0, band)
     grains = np.flatnonzero(lab.ravel() > 0)
     owner = lab.ravel()[grains]
     take = band & (d_grain <= reach)
